@@ -59,6 +59,9 @@ struct CollisionsParams {
 struct VelocitySpec {
   Vec3d mean{};                  ///< common velocity [m/s]
   double random_speed = 0.0;     ///< added: isotropic random direction of this magnitude [m/s]
+  /// velocity = "inlet": each particle takes the velocity of the fluid inlet profile at its
+  /// position (requires a solved fluid with an inlet side); `mean` and `random_speed` are then 0.
+  bool from_inlet = false;
 };
 
 /// Diameters of the particles of a source: d_min == d_max is monodisperse; otherwise d is uniform
@@ -94,6 +97,9 @@ struct LineSource {
   std::size_t count = 0;
   double diameter = 0.0;         ///< [m]
   Vec3d from{}, to{};            ///< [m]
+  /// Added to the position of every second particle (indices 1, 3, 5, ...): a zig-zag that lets
+  /// a line hold more spheres than its length fits side by side [m].
+  Vec3d stagger{};
   VelocitySpec velocity;
   std::uint64_t seed = 1;
 };
@@ -117,9 +123,45 @@ struct ParticleParams {
   double density = 2650.0;                      ///< rho_p [kg/m^3]
   DragLawName drag = DragLawName::none;         ///< drag law (requires [fluid] unless none)
   IntegratorName integrator = IntegratorName::exponential;
-  bool buoyancy = true;                         ///< -V grad p of the hydrostatic pressure (needs [fluid])
+  /// Pressure-gradient force -V grad p (needs [fluid]): of the hydrostatic pressure in a quiescent
+  /// fluid, of the solved pressure (interpolated to the particle) with a solved fluid.
+  bool buoyancy = true;
   std::optional<CollisionsParams> collisions;   ///< absent = collisions off
   std::vector<InitSource> init;
+};
+
+/// [coupling]: how particles and a solved fluid exchange momentum and volume. Present exactly when
+/// the case has both particles and a solved fluid (the table may be absent: defaults).
+///   one_way  - the fluid moves the particles (drag at the interpolated fluid velocity); the fluid
+///              sees no particles (alpha_f = 1, no source): nothing is deposited;
+///   two_way  - plus the particles' volume (alpha_f) and drag reaction deposited back to the cells;
+///              particle-particle collisions must be off;
+///   four_way - two_way plus hard-sphere particle-particle collisions (requires [particles.collisions]).
+enum class CouplingMode : unsigned char { one_way, two_way, four_way };
+
+struct CouplingParams {
+  CouplingMode mode = CouplingMode::two_way;
+  /// Half-width h of the tent smoothing kernel, per axis, used both to interpolate cell fields to
+  /// particle centres and to deposit particle volume and drag to cells [m]; 0 = the largest cell
+  /// width of the fluid grid along the in-plane axes.
+  double kernel_width = 0.0;
+  double alpha_floor = 0.2;      ///< alpha_f is clamped below at this value (and the clamp reported) [-]
+  int substeps = 1;              ///< particle steps per fluid step (particle dt = run.dt / substeps)
+  /// Drag reaction implicit in the fluid momentum matrix (stable for stiff drag and heavy mass
+  /// loading), with the matching correction of the particles so that the momentum exchanged stays
+  /// equal on both sides; false = fully explicit reaction.
+  bool semi_implicit = true;
+};
+
+/// [trajectories]: particles whose path is recorded every `every` particle steps (trajectories.h5).
+struct TrajectoryParams {
+  std::uint64_t every = 1;               ///< particle steps between samples (>= 1)
+  std::vector<std::size_t> sources;      ///< 1-based [[particles.init]] indices: all their particles
+  std::size_t random_source = 0;         ///< 1-based source to draw random particles from; 0 = none
+  std::size_t random_count = 0;          ///< how many (without repetition)
+  std::uint64_t random_seed = 1;         ///< seed of that draw
+
+  [[nodiscard]] bool any() const noexcept { return !sources.empty() || random_count > 0; }
 };
 
 /// A whole case.
@@ -130,6 +172,11 @@ struct CaseParams {
   Vec3d gravity{};                 ///< [m/s^2]; [gravity] absent = no gravity
   std::optional<FluidPhaseParams> fluid;
   ParticleParams particles;        ///< no init sources = no particles (only with a solved fluid)
+  std::optional<CouplingParams> coupling;   ///< present iff particles and a solved fluid
+  TrajectoryParams trajectories;   ///< none by default
+  /// Record collision statistics (per-particle pair-collision counts, pair impact angles, the log
+  /// of every particle-wall impact) into collisions.h5 when an output folder is written.
+  bool collision_statistics = true;
 };
 
 }  // namespace sluice
