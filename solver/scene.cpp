@@ -2,6 +2,7 @@
 #include "solver/scene.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -228,13 +229,15 @@ Scene build_scene(const CaseParams& p) {
     sc.fluid.alpha_f = 1.0;
   }
   sc.kick.rho_p = p.particles.density;
-  const double reduce = sc.buoyancy ? 1.0 - sc.fluid.rho_f / p.particles.density : 1.0;
+  const bool solved = p.fluid && p.fluid->solved();
+  // With a solved fluid the pressure-gradient force comes from the solved pressure (coupler).
+  const double reduce = sc.buoyancy && !solved ? 1.0 - sc.fluid.rho_f / p.particles.density : 1.0;
   sc.kick.accel = p.gravity * reduce;
 
   FieldSet fields;
   const bool pp_friction = p.particles.collisions && p.particles.collisions->pp.mu > 0.0;
   fields.omega = pp_friction || p.domain.wall.mu > 0.0;
-  fields.fluid_at_p = false;  // no fluid solver yet: the quiescent fluid is uniform
+  fields.fluid_at_p = p.coupling.has_value();   // the quiescent fluid is uniform: no arrays
   sc.particles = ParticleStore(fields);
   seeding::seed_particles(sc.particles, p.particles.init, sc.domain);
 
@@ -242,6 +245,11 @@ Scene build_scene(const CaseParams& p) {
     sc.fluid_solver = std::make_unique<fluid::FluidSolver>(*p.fluid->solver);
     sc.steady_tol = p.fluid->steady_tol;
   }
+  if (p.coupling && sc.fluid_solver) {
+    sc.coupler = std::make_unique<coupling::Coupler>(*sc.fluid_solver, *p.coupling, p.particles.density, sc.buoyancy);
+    if (!sc.particles.fields().fluid_at_p) throw std::logic_error("build_scene: coupled store without fluid fields");
+  }
+  sc.collision_statistics = p.collision_statistics;
 
   if (p.particles.collisions) {
     CollisionParams cp;

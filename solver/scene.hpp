@@ -7,14 +7,18 @@
 //    engine object and no cell list exist, and the drift is free flight with wall bounces;
 //  * a fluid solver (fluid::FluidSolver: grid, fields, matrices, linear solvers) only when the
 //    case's [fluid] has solver settings; otherwise nothing of it is allocated and the fluid, if
-//    any, is the quiescent liquid seen by the drag. A solved fluid runs without particles for
-//    now (the parser refuses both together until the coupling exists);
+//    any, is the quiescent liquid seen by the drag;
+//  * a coupling::Coupler (kernel weights, exchange arrays) only when particles and a solved fluid
+//    are both present; one_way allocates no deposition arrays, no buoyancy no pressure-gradient
+//    arrays (coupler.hpp);
 //  * particle fields: angular velocity only when a friction coefficient (particle or wall) is > 0
 //    (without friction nothing can spin a sphere); fluid-at-particle arrays only when a fluid is
-//    solved together with particles (not yet);
+//    solved together with particles;
 //  * body acceleration: g, or g (1 - rho_f/rho_p) with buoyancy in the quiescent fluid, which is
 //    the pressure-gradient force -V grad p of the hydrostatic pressure p = p0 + rho_f g.x divided
-//    by the particle mass.
+//    by the particle mass. With a solved fluid it is g, and buoyancy is the per-particle
+//    -grad p / rho_p of the solved pressure (the coupler interpolates it);
+//  * particles given velocity = "inlet" take the inlet profile's velocity at their position.
 // Units: SI.
 #pragma once
 
@@ -22,6 +26,7 @@
 #include <memory>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "kernels/drag/di_felice.hpp"
 #include "kernels/drag/drag_law.hpp"
@@ -29,6 +34,7 @@
 #include "kernels/drag/stokes.hpp"
 #include "kernels/integrate/explicit_euler.hpp"
 #include "kernels/integrate/exponential.hpp"
+#include "solver/coupling/coupler.hpp"
 #include "solver/fluid/fluid_solver.hpp"
 #include "solver/io/case_params.hpp"
 #include "solver/particles/collision_engine.hpp"
@@ -54,9 +60,15 @@ struct Scene {
   bool buoyancy = false;
   std::unique_ptr<CollisionEngine> collisions;  ///< null: collisions off
   std::unique_ptr<fluid::FluidSolver> fluid_solver;  ///< null: no solved fluid
+  std::unique_ptr<coupling::Coupler> coupler;        ///< null: no particles with a solved fluid
+  /// Ids whose trajectories are recorded (empty: none), and every how many particle steps.
+  std::vector<std::uint64_t> tracked_ids;
+  std::uint64_t track_every = 1;
+  bool collision_statistics = true;
   double steady_tol = 1e-6;   ///< steady fluid: stop when the step residuals fall below [-]
 
   [[nodiscard]] bool has_fluid_solver() const noexcept { return fluid_solver != nullptr; }
+  [[nodiscard]] bool coupled() const noexcept { return coupler != nullptr; }
 
   [[nodiscard]] bool has_collision_engine() const noexcept { return collisions != nullptr; }
   /// Steps of the run (the last one may be shorter, to end exactly at t_end).

@@ -10,6 +10,9 @@
 
 #include <omp.h>
 
+#include <fmt/format.h>
+
+#include "solver/fluid/reattachment.hpp"
 #include "solver/io/output_writer.hpp"
 #include "solver/io/progress.hpp"
 #include "solver/particles/free_flight.hpp"
@@ -232,17 +235,172 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
   return sum;
 }
 
+/// The coupled loop (particles with a solved fluid), one fluid step of run.dt per iteration:
+///   gather    fluid at the particles (t^n)
+///   particles `substeps` kick-drift-kick steps in the fluid of t^n, the drag impulses accumulated
+///   deposit   alpha_f^{n+1} and the drag reaction into the fluid
+///   fluid     one SIMPLEC step to t^{n+1}
+///   correct   the particles' share of the implicit drag term; fluid at the particles again (t^{n+1})
+/// (coupler.hpp gives the equations and why this order conserves the momentum exchanged).
+template <class Drag, class Integrator, class Drift>
+RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift,
+                             const RunOptions& opt) {
+  ParticleStore& p = sc.particles;
+  fluid::FluidSolver& fs = *sc.fluid_solver;
+  coupling::Coupler& cp = *sc.coupler;
+  const RunParams& run = sc.run;
+  const int sub = cp.params().substeps;
+  RunSummary sum;
+  sum.case_name = sc.name;
+  sum.particles = p.size();
+  sum.dt = run.dt;
+  sum.substeps = sub;
+  sum.threads = omp_get_max_threads();
+  FluidRunSummary fsum;
+  fsum.dim = fs.grid().dim();
+  fsum.n = {fs.grid().n(0), fs.grid().n(1), fs.grid().n(2)};
+  fsum.fluid_cells = fs.topology().fluid_cells();
+  CouplingRunSummary csum;
+  const CouplingMode mode = cp.params().mode;
+  csum.mode = mode == CouplingMode::one_way ? "one_way" : mode == CouplingMode::two_way ? "two_way" : "four_way";
+  csum.kernel_width = cp.kernel_width();
+  csum.substeps = sub;
+  csum.semi_implicit = cp.params().semi_implicit;
+  csum.alpha_floor = cp.params().alpha_floor;
+  const std::uint64_t steps = sc.step_count();
+
+  std::optional<OutputWriter> out;
+  if (opt.output_dir) out.emplace(*opt.output_dir, &fs);
+  const auto write = [&](double t, std::uint64_t step) {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    out->snapshot(SnapshotContent{&p, &fs}, t, step);
+  };
+  ProgressLine progress(opt.progress, opt.progress_interval_s);
+  SnapshotSchedule schedule(run.output_interval, run.dt);
+  fs.reset_phase_times();
+  bool warned_floor = false;
+  const auto note_exchange = [&](const coupling::ExchangeStats& ex, std::uint64_t step) {
+    csum.min_alpha = std::min(csum.min_alpha, ex.min_alpha);
+    if (ex.floored_cells == 0) return;
+    ++csum.floored_steps;
+    csum.max_floored_cells = std::max(csum.max_floored_cells, ex.floored_cells);
+    if (!warned_floor && opt.progress) {
+      *opt.progress << fmt::format("warning: step {}: alpha_f fell to {:.4f} in {} cell(s), clamped at the floor {} "
+                                   "(reported once; the summary counts every step)\n",
+                                   step, ex.min_alpha, ex.floored_cells, cp.params().alpha_floor);
+      warned_floor = true;
+    }
+  };
+
+  double t = 0.0;
+  {
+    Phase timer(csum.wall_coupling);
+    note_exchange(cp.initialise(fs, p), 0);
+  }
+  bool last_written = true;
+  write(t, 0);
+  fluid::StepReport rep;
+  const double h = run.dt / sub;
+  for (std::uint64_t step = 1; step <= steps; ++step) {
+    cp.begin_step();
+    for (int k = 0; k < sub; ++k) {
+      {
+        Phase timer(sum.wall_kick);
+        kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
+        cp.accumulate();
+      }
+      {
+        Phase timer(sum.wall_drift);
+        const DriftCounts c = drift(p, t + k * h, h);
+        sum.pp_collisions += c.pp;
+        sum.wall_collisions += c.wall;
+        sum.tc_elastic += c.tc_elastic;
+        sum.restarts += c.restarts;
+        sum.max_overlap = std::max(sum.max_overlap, c.max_overlap);
+      }
+      {
+        // The second half kick feels the fluid (still of t^n) at the new positions.
+        Phase timer(csum.wall_coupling);
+        cp.gather(fs, p);
+      }
+      {
+        Phase timer(sum.wall_kick);
+        kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
+        cp.accumulate();
+      }
+    }
+    coupling::ExchangeStats ex;
+    {
+      Phase timer(csum.wall_coupling);
+      ex = cp.deposit(fs, p);
+    }
+    {
+      Phase timer(sum.wall_fluid);
+      rep = fs.step();
+    }
+    {
+      Phase timer(csum.wall_coupling);
+      cp.correct(fs, p, ex);
+      cp.gather(fs, p);
+    }
+    note_exchange(ex, step);
+    double scale = 0.0, miss = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      csum.to_fluid[d] += ex.to_fluid[d];
+      csum.to_particles[d] += ex.to_particles[d];
+      scale = std::max(scale, std::abs(ex.to_fluid[d]));
+      miss = std::max(miss, std::abs(ex.to_fluid[d] + ex.to_particles[d]));
+    }
+    if (scale > 0.0) csum.max_exchange_mismatch = std::max(csum.max_exchange_mismatch, miss / scale);
+
+    t = std::min(run.t_end, static_cast<double>(step) * run.dt);
+    sum.steps = step;
+    fsum.outer_iterations += static_cast<std::uint64_t>(rep.outer_iterations);
+    fsum.momentum_iterations += static_cast<std::uint64_t>(rep.momentum_iterations);
+    fsum.pressure_iterations += static_cast<std::uint64_t>(rep.pressure_iterations);
+    fsum.turbulence_iterations += static_cast<std::uint64_t>(rep.turbulence_iterations);
+    fsum.linear_solves_converged = fsum.linear_solves_converged && rep.linear_solves_converged;
+    if (!rep.converged) ++fsum.unconverged_steps;
+
+    last_written = schedule.due(t);
+    if (last_written) write(t, step);
+    progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, fluid_progress(fs, rep)},
+                    step == steps);
+  }
+  if (!last_written) write(t, sum.steps);
+
+  fsum.momentum_residual = rep.momentum_residual;
+  fsum.continuity_residual = rep.continuity_residual;
+  fsum.mass_imbalance = rep.mass_imbalance;
+  if (std::holds_alternative<fluid::KEpsilon>(fs.turbulence())) fsum.turbulence_residual = rep.turbulence_residual;
+  const fluid::PhaseTimes& pt = fs.phase_times();
+  fsum.wall_assembly = pt.assembly;
+  fsum.wall_momentum = pt.momentum_solve;
+  fsum.wall_pressure = pt.pressure_solve;
+  fsum.wall_correction = pt.correction;
+  fsum.wall_turbulence = pt.turbulence;
+  csum.reattachment_length = fluid::reattachment_length(fs);
+  sum.fluid = fsum;
+  sum.coupling = csum;
+  sum.t_end = t;
+  sum.snapshots = out ? out->snapshots() : 0;
+  sum.wall_total = progress.elapsed();
+  if (out) sum.write(out->dir());
+  return sum;
+}
+
 }  // namespace
 
 RunSummary run_scene(Scene& sc, const RunOptions& opt) {
-  if (sc.fluid_solver) {
-    // The parser refuses particles with a solved fluid until the coupling exists.
-    if (sc.particles.size() > 0) throw std::logic_error("run_scene: particles with a solved fluid are not coupled yet");
-    return fluid_time_loop(sc, opt);
-  }
+  if (sc.fluid_solver && !sc.coupler) return fluid_time_loop(sc, opt);
   // The one place where the runtime choices become compile-time ones.
   return std::visit(
       [&](const auto& drag, const auto& integ) {
+        if (sc.coupler) {
+          if (sc.collisions) return coupled_time_loop(sc, drag, integ, CollidingDrift{*sc.collisions}, opt);
+          return coupled_time_loop(sc, drag, integ, FreeDrift{sc.domain}, opt);
+        }
         if (sc.collisions) return time_loop(sc, drag, integ, CollidingDrift{*sc.collisions}, opt);
         return time_loop(sc, drag, integ, FreeDrift{sc.domain}, opt);
       },

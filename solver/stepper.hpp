@@ -8,10 +8,12 @@
 // Because the forces act only in the kicks, the flight between collisions is exactly straight,
 // which is what the hard-sphere contact times (PHYSICS.md eq. 7) assume; the splitting is second
 // order in dt for smooth forces (the integrator's header states its own error).
-// A scene with a solved fluid (and, until the coupling exists, no particles) runs the fluid's
-// loop instead: one SIMPLEC fluid step per time step; a steady fluid marches in pseudo time to
-// its convergence tolerance or to t_end. The fluid steps (gather at particles, deposit, solve)
-// will join the particle loop with the coupling.
+// A scene with a solved fluid and no particles runs the fluid's loop instead: one SIMPLEC fluid
+// step per time step; a steady fluid marches in pseudo time to its convergence tolerance or to
+// t_end. A scene with both runs the coupled loop, the paper's section 2 step by step:
+//   gather fluid at particles -> `substeps` kick-drift-kick particle steps (collisions in the
+//   drift) -> deposit alpha_f and the drag reaction -> SIMPLEC fluid step -> implicit-drag
+//   correction of the particles (solver/coupling/coupler.hpp).
 // Snapshots: at t = 0, whenever t reaches a multiple of run.output_interval, and at the end.
 #pragma once
 

@@ -274,6 +274,14 @@ int FluidSolver::solve_steady(int max_steps, double tol, StepReport* last) {
   return -1;
 }
 
+const std::array<CellArray, 3>& FluidSolver::pressure_gradient() {
+  const FluidFields& f = fields_;
+  green_gauss(grid_, topo_, f.p.data(),
+              [&](int bi, int) { return pressure_boundary_value(grid_, topo_, f.p.data(), topo_.boundary_faces()[bi]); },
+              grad_p_);
+  return grad_p_;
+}
+
 double FluidSolver::net_mass_imbalance() const {
   double sum = 0.0;
   for (double r : imbalance_) sum += r;

@@ -75,6 +75,11 @@ class FluidSolver {
   /// residuals of a step are below `tol` (returns the number of steps taken, or -1).
   int solve_steady(int max_steps, double tol, StepReport* last = nullptr);
 
+  /// Cell-centred pressure gradient (Green-Gauss) of the current pressure field [Pa/m]: recomputed
+  /// by this call (the outer iterations keep the gradient of the iterate before its last
+  /// correction). Components beyond dim() are empty.
+  const std::array<CellArray, 3>& pressure_gradient();
+
   /// Global mass balance of the last step: sum over fluid cells of the imbalance [kg/s].
   [[nodiscard]] double net_mass_imbalance() const;
 

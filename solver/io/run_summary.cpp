@@ -11,7 +11,7 @@ namespace sluice {
 
 double RunSummary::particle_steps_per_s() const noexcept {
   const double busy = wall_kick + wall_drift;
-  return busy > 0.0 ? static_cast<double>(particles) * static_cast<double>(steps) / busy : 0.0;
+  return busy > 0.0 ? static_cast<double>(particles) * static_cast<double>(steps) * substeps / busy : 0.0;
 }
 
 std::string RunSummary::text() const {
@@ -52,6 +52,22 @@ std::string RunSummary::text() const {
                      f.outer_iterations, f.momentum_iterations, f.pressure_iterations, f.turbulence_iterations,
                      f.linear_solves_converged ? "" : " (some linear solves stopped at max_iter)", snapshots);
   }
+  if (coupling) {
+    const CouplingRunSummary& c = *coupling;
+    s += fmt::format("  coupling   {}, kernel half-width {:.4g} m, {} particle step(s) per fluid step, drag reaction {}; "
+                     "{:.3f} s ({:.0f} %)\n",
+                     c.mode, c.kernel_width, c.substeps, c.semi_implicit ? "semi-implicit" : "explicit", c.wall_coupling,
+                     share(c.wall_coupling));
+    s += fmt::format("  exchange   momentum to fluid [{:.4e}, {:.4e}, {:.4e}], to particles [{:.4e}, {:.4e}, {:.4e}] kg m/s; "
+                     "worst step mismatch {:.2e}\n",
+                     c.to_fluid[0], c.to_fluid[1], c.to_fluid[2], c.to_particles[0], c.to_particles[1], c.to_particles[2],
+                     c.max_exchange_mismatch);
+    s += c.floored_steps > 0
+             ? fmt::format("  alpha_f    HIT THE FLOOR {} in {} step(s) (at most {} cells in a step; smallest before the clamp {:.4f})\n",
+                           c.alpha_floor, c.floored_steps, c.max_floored_cells, c.min_alpha)
+             : fmt::format("  alpha_f    smallest {:.4f} (floor {} never hit)\n", c.min_alpha, c.alpha_floor);
+    if (c.reattachment_length) s += fmt::format("  recirculation reattaches {:.4g} m behind the step\n", *c.reattachment_length);
+  }
   return s;
 }
 
@@ -80,16 +96,30 @@ std::string RunSummary::json() const {
         f.turbulence_residual ? fmt::format("{:.6g}", *f.turbulence_residual) : std::string("null"), f.wall_assembly,
         f.wall_momentum, f.wall_pressure, f.wall_correction, f.wall_turbulence);
   }
+  std::string coupling_json;
+  if (coupling) {
+    const CouplingRunSummary& c = *coupling;
+    coupling_json = fmt::format(
+        ",\n  \"coupling\": {{\"mode\": \"{}\", \"kernel_width\": {:.6g}, \"substeps\": {}, \"semi_implicit\": {}, "
+        "\"wall_time_s\": {:.6g}, \"floored_steps\": {}, \"max_floored_cells\": {}, \"min_alpha\": {:.6g}, "
+        "\"alpha_floor\": {:.6g}, \"momentum_to_fluid\": [{:.9g}, {:.9g}, {:.9g}], "
+        "\"momentum_to_particles\": [{:.9g}, {:.9g}, {:.9g}], \"max_exchange_mismatch\": {:.6g}, "
+        "\"reattachment_length\": {}}}",
+        c.mode, c.kernel_width, c.substeps, c.semi_implicit, c.wall_coupling, c.floored_steps, c.max_floored_cells,
+        c.min_alpha, c.alpha_floor, c.to_fluid[0], c.to_fluid[1], c.to_fluid[2], c.to_particles[0], c.to_particles[1],
+        c.to_particles[2], c.max_exchange_mismatch,
+        c.reattachment_length ? fmt::format("{:.6g}", *c.reattachment_length) : std::string("null"));
+  }
   return fmt::format(
       "{{\n  \"format_version\": {},\n  \"sluice_version\": \"{}\",\n  \"case\": \"{}\",\n  \"particles\": {},\n"
       "  \"steps\": {},\n  \"t_end\": {:.17g},\n  \"dt\": {:.17g},\n  \"threads\": {},\n  \"snapshots\": {},\n"
       "  \"wall_time_s\": {{\"total\": {:.6g}, \"kick\": {:.6g}, \"drift\": {:.6g}, \"fluid\": {:.6g}, \"output\": {:.6g}}},\n"
       "  \"particle_steps_per_s\": {:.6g},\n"
       "  \"collisions\": {{\"particle_particle\": {}, \"wall\": {}, \"tc_elastic\": {}}},\n"
-      "  \"restarts\": {},\n  \"max_overlap\": {:.6g}{}\n}}\n",
+      "  \"restarts\": {},\n  \"max_overlap\": {:.6g}{}{}\n}}\n",
       output_format_version, SLUICE_VERSION, name, particles, steps, t_end, dt, threads, snapshots, wall_total,
       wall_kick, wall_drift, wall_fluid, wall_output, particle_steps_per_s(), pp_collisions, wall_collisions,
-      tc_elastic, restarts, max_overlap, fluid_json);
+      tc_elastic, restarts, max_overlap, fluid_json, coupling_json);
 }
 
 void RunSummary::write(const std::filesystem::path& dir) const {

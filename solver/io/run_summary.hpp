@@ -32,6 +32,27 @@ struct FluidRunSummary {
          wall_turbulence = 0.0;
 };
 
+/// What the particle-fluid coupling did over a run.
+struct CouplingRunSummary {
+  std::string mode;                  ///< one_way, two_way, four_way
+  double kernel_width = 0.0;         ///< tent-kernel half-width [m]
+  int substeps = 1;                  ///< particle steps per fluid step
+  bool semi_implicit = true;
+  double wall_coupling = 0.0;        ///< interpolation, deposition and correction [s]
+  std::uint64_t floored_steps = 0;   ///< fluid steps in which some cell's alpha_f hit the floor
+  std::size_t max_floored_cells = 0; ///< most cells clamped in one step
+  double min_alpha = 1.0;            ///< smallest alpha_f before the clamp over the run [-]
+  double alpha_floor = 0.0;          ///< [-]
+  std::array<double, 3> to_fluid{};      ///< momentum given to the fluid by the particles, summed over the run [kg m/s]
+  std::array<double, 3> to_particles{};  ///< drag momentum the particles received, summed [kg m/s]
+  /// Largest |to_fluid + to_particles| of one step relative to the largest |to_fluid| component
+  /// of that step [-]: round-off when the exchange conserves momentum.
+  double max_exchange_mismatch = 0.0;
+  /// Reattachment length of the recirculation behind the step [m] (scenes with an inlet whose
+  /// profile leaves a step face, measured from the sign change of the wall shear stress).
+  std::optional<double> reattachment_length;
+};
+
 struct RunSummary {
   std::string case_name;
   std::size_t particles = 0;
@@ -45,8 +66,10 @@ struct RunSummary {
   std::size_t pp_collisions = 0, wall_collisions = 0, tc_elastic = 0, restarts = 0;
   double max_overlap = 0.0;          ///< largest relative overlap after any drift [-]
   std::optional<FluidRunSummary> fluid;   ///< only with a solved fluid
+  std::optional<CouplingRunSummary> coupling;   ///< only with particles and a solved fluid
+  int substeps = 1;                  ///< particle steps per step (coupled scenes)
 
-  /// particles * steps / (kick + drift wall time) [1/s]; 0 for an empty run.
+  /// particles * steps * substeps / (kick + drift wall time) [1/s]; 0 for an empty run.
   [[nodiscard]] double particle_steps_per_s() const noexcept;
   [[nodiscard]] std::string text() const;
   [[nodiscard]] std::string json() const;

@@ -36,9 +36,18 @@ struct KickParams {
 };
 
 /// Optional output of the kick: the momentum each particle received from the drag over the span
-/// [kg m/s] (the fluid receives the opposite; the coupling deposits it). Null pointers: not computed.
+/// [kg m/s] (the fluid receives the opposite; the coupling deposits it), and lambda = beta h / m,
+/// the drag's relaxation exponent over the span [-] (the coupling's implicit coefficient). Null
+/// pointers: not computed. Both are overwritten, not accumulated.
 struct DragImpulseOut {
   double* j[3] = {nullptr, nullptr, nullptr};
+  double* lambda = nullptr;
+};
+
+/// Optional per-particle acceleration added to KickParams::accel [m/s^2] (the pressure-gradient
+/// force -grad p / rho_p of a solved fluid). Null pointers: none.
+struct LocalAccel {
+  const double* a[3] = {nullptr, nullptr, nullptr};
 };
 
 /// Below this many particles a plain kick runs on one thread: starting a thread team costs more
@@ -47,7 +56,7 @@ inline constexpr std::size_t omp_threshold = 4096;
 
 template <class Drag, class Integrator>
 void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const FluidProps& fluid,
-          const KickParams& kp, double h, DragImpulseOut out = {}) {
+          const KickParams& kp, double h, DragImpulseOut out = {}, LocalAccel extra = {}) {
   const std::size_t n = s.size();
   double* ux = s.u[0].data();
   double* uy = s.u[1].data();
@@ -70,6 +79,8 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
     const double* af = local ? s.alpha_f.data() : nullptr;
     const double six_over_pi_rho = 6.0 / (std::numbers::pi * kp.rho_p);
     const bool want_j = out.j[0] != nullptr;
+    const bool want_lambda = out.lambda != nullptr;
+    const bool has_extra = extra.a[0] != nullptr;
     // Blocks of whole batches per thread keep the SIMD body and a per-thread tail.
     constexpr std::size_t block = 1024;
     const std::size_t nblocks = (n + block - 1) / block;
@@ -89,16 +100,21 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
         const T beta = drag.beta(slip, alpha, T(fluid.rho_f), T(fluid.mu_f), d);
         const T beta_over_m = beta * T(six_over_pi_rho) / (d * d * d);
         const T hx = T(h);
-        const T nx = integ(vx, vfx, T(kp.accel.x), beta_over_m, hx);
-        const T ny = integ(vy, vfy, T(kp.accel.y), beta_over_m, hx);
-        const T nz = integ(vz, vfz, T(kp.accel.z), beta_over_m, hx);
+        const T ax = has_extra ? T(kp.accel.x) + simd::load<T>(extra.a[0], i) : T(kp.accel.x);
+        const T ay = has_extra ? T(kp.accel.y) + simd::load<T>(extra.a[1], i) : T(kp.accel.y);
+        const T az = has_extra ? T(kp.accel.z) + simd::load<T>(extra.a[2], i) : T(kp.accel.z);
+        const T nx = integ(vx, vfx, ax, beta_over_m, hx);
+        const T ny = integ(vy, vfy, ay, beta_over_m, hx);
+        const T nz = integ(vz, vfz, az, beta_over_m, hx);
         if (want_j) {
-          // Drag impulse = m (u_new - u) - m a h.
+          // Drag impulse = m (u_new - u) - m a h: the body forces' impulse is exactly m a h, so
+          // the rest (including the drag's response to a during the span) is the drag's.
           const T m = d * d * d / T(six_over_pi_rho);
-          simd::store<T>(out.j[0], i, m * (nx - vx - T(kp.accel.x) * hx));
-          simd::store<T>(out.j[1], i, m * (ny - vy - T(kp.accel.y) * hx));
-          simd::store<T>(out.j[2], i, m * (nz - vz - T(kp.accel.z) * hx));
+          simd::store<T>(out.j[0], i, m * (nx - vx - ax * hx));
+          simd::store<T>(out.j[1], i, m * (ny - vy - ay * hx));
+          simd::store<T>(out.j[2], i, m * (nz - vz - az * hx));
         }
+        if (want_lambda) simd::store<T>(out.lambda, i, beta_over_m * hx);
         simd::store<T>(ux, i, nx);
         simd::store<T>(uy, i, ny);
         simd::store<T>(uz, i, nz);

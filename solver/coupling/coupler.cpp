@@ -1,0 +1,256 @@
+// Coupler: see coupler.hpp.
+#include "solver/coupling/coupler.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace sluice::coupling {
+
+namespace {
+
+/// Default kernel half-width: the largest cell width along the in-plane axes, so that the
+/// kernel (support 2h) always spans at least two cells and the weights vary smoothly.
+double default_width(const fluid::Grid& g) {
+  double h = 0.0;
+  for (int d = 0; d < g.dim(); ++d)
+    for (int i = 0; i < g.n(d); ++i) h = std::max(h, g.width(d, i));
+  return h;
+}
+
+double sphere_volume(double d) { return std::numbers::pi / 6.0 * d * d * d; }
+
+}  // namespace
+
+Coupler::Coupler(const fluid::FluidSolver& fs, const CouplingParams& params, double rho_p, bool buoyancy)
+    : params_(params),
+      rho_p_(rho_p),
+      buoyancy_(buoyancy),
+      dim_(fs.grid().dim()),
+      h_(params.kernel_width > 0.0 ? params.kernel_width : default_width(fs.grid())),
+      transfer_(fs.grid(), fs.topology(), h_) {
+  if (feedback()) {
+    const auto nc = static_cast<std::size_t>(fs.grid().cells());
+    for (int d = 0; d < dim_; ++d) {
+      cell_j_[d].assign(nc, 0.0);
+      if (params_.semi_implicit) u_old_[d].assign(nc, 0.0);
+    }
+    cell_vol_.assign(nc, 0.0);
+    if (params_.semi_implicit) cell_b_.assign(nc, 0.0);
+  }
+}
+
+void Coupler::resize(std::size_t n) {
+  if (feedback() && j_step_[0].size() != n) {
+    for (int d = 0; d < 3; ++d) {
+      j_kick_[d].assign(n, 0.0);
+      j_step_[d].assign(n, 0.0);
+    }
+    if (params_.semi_implicit) {
+      lambda_kick_.assign(n, 0.0);
+      lambda_step_.assign(n, 0.0);
+      kappa_.assign(n, 0.0);
+      kappa_m_.assign(n, 0.0);
+      for (int d = 0; d < dim_; ++d) {
+        u_old_at_p_[d].assign(n, 0.0);
+        scratch_p_[d].assign(n, 0.0);
+      }
+    }
+  }
+  if (buoyancy_ && accel_[0].size() != n)
+    for (int d = 0; d < 3; ++d) accel_[d].assign(n, 0.0);
+}
+
+ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
+  resize(s.size());
+  ExchangeStats st;
+  if (feedback()) {
+    st = deposit(fs, s);
+    fluid::FluidFields& f = fs.fields();
+    f.alpha_old = f.alpha;
+    f.alpha_old2 = f.alpha;
+    // deposit() also wrote a drag source of zero impulses; clear it (nothing has moved yet).
+    for (int d = 0; d < dim_; ++d) std::fill(f.source[d].begin(), f.source[d].end(), 0.0);
+    std::fill(f.source_implicit.begin(), f.source_implicit.end(), 0.0);
+  } else {
+    transfer_.update(s);
+  }
+  gather(fs, s);
+  return st;
+}
+
+void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
+  resize(s.size());
+  transfer_.update(s);
+  const fluid::FluidFields& f = fs.fields();
+  for (int d = 0; d < dim_; ++d) transfer_.interpolate(f.u[d], s.u_f[d]);
+  for (int d = dim_; d < 3; ++d) s.u_f[d].assign(s.size(), 0.0);
+  transfer_.interpolate(f.alpha, s.alpha_f);
+  if (buoyancy_) {
+    const std::array<fluid::CellArray, 3>& gp = fs.pressure_gradient();
+    for (int d = 0; d < dim_; ++d) {
+      transfer_.interpolate(gp[d], accel_[d]);
+      for (double& a : accel_[d]) a = -a / rho_p_;
+    }
+  }
+}
+
+void Coupler::begin_step() {
+  if (!feedback()) return;
+  for (int d = 0; d < 3; ++d) std::fill(j_step_[d].begin(), j_step_[d].end(), 0.0);
+  std::fill(lambda_step_.begin(), lambda_step_.end(), 0.0);
+}
+
+DragImpulseOut Coupler::kick_out() noexcept {
+  DragImpulseOut o;
+  if (!feedback()) return o;
+  for (int d = 0; d < 3; ++d) o.j[d] = j_kick_[d].data();
+  if (params_.semi_implicit) o.lambda = lambda_kick_.data();
+  return o;
+}
+
+void Coupler::accumulate() {
+  if (!feedback()) return;
+  const std::size_t n = j_step_[0].size();
+  for (int d = 0; d < 3; ++d) {
+    double* acc = j_step_[d].data();
+    const double* k = j_kick_[d].data();
+#pragma omp parallel for schedule(static) if (n > omp_threshold)
+    for (std::size_t i = 0; i < n; ++i) acc[i] += k[i];
+  }
+  if (params_.semi_implicit) {
+    double* acc = lambda_step_.data();
+    const double* k = lambda_kick_.data();
+#pragma omp parallel for schedule(static) if (n > omp_threshold)
+    for (std::size_t i = 0; i < n; ++i) acc[i] += k[i];
+  }
+}
+
+LocalAccel Coupler::local_accel() const noexcept {
+  LocalAccel a;
+  if (buoyancy_)
+    for (int d = 0; d < 3; ++d) a.a[d] = accel_[d].data();
+  return a;
+}
+
+ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
+  ExchangeStats st;
+  if (!feedback()) return st;
+  resize(s.size());
+  transfer_.update(s);
+  const fluid::Grid& g = fs.grid();
+  const fluid::Topology& topo = fs.topology();
+  fluid::FluidFields& f = fs.fields();
+  const std::size_t n = s.size();
+  const int nc = g.cells();
+  const double dt = fs.params().dt;
+  dt_ = dt;
+
+  // Volume: alpha_f^{n+1}.
+  // The last kick's impulse array is free until the next kick: it holds the particle volumes.
+  std::vector<double>& vol = j_kick_[0];
+  for (std::size_t i = 0; i < n; ++i) vol[i] = sphere_volume(s.d[i]);
+  std::fill(cell_vol_.begin(), cell_vol_.end(), 0.0);
+  transfer_.deposit(vol.data(), cell_vol_);
+  std::size_t floored = 0;
+  double min_alpha = 1.0;
+#pragma omp parallel for schedule(static) reduction(+ : floored) reduction(min : min_alpha)
+  for (int c = 0; c < nc; ++c) {
+    if (topo.solid(c)) continue;
+    const double a = 1.0 - cell_vol_[static_cast<std::size_t>(c)] / g.volume(c);
+    min_alpha = std::min(min_alpha, a);
+    if (a < params_.alpha_floor) ++floored;
+    f.alpha[static_cast<std::size_t>(c)] = std::max(a, params_.alpha_floor);
+  }
+  st.floored_cells = floored;
+  st.min_alpha = min_alpha;
+
+  // Drag reaction, explicit part.
+  for (int d = 0; d < dim_; ++d) {
+    std::fill(cell_j_[d].begin(), cell_j_[d].end(), 0.0);
+    transfer_.deposit(j_step_[d].data(), cell_j_[d]);
+  }
+  if (params_.semi_implicit) {
+    // kappa_i = 1 - exp(-lambda), the particle's sensitivity to the fluid velocity over the step.
+    const double m_over_v = rho_p_;
+    for (std::size_t i = 0; i < n; ++i) {
+      kappa_[i] = -std::expm1(-lambda_step_[i]);
+      kappa_m_[i] = kappa_[i] * m_over_v * sphere_volume(s.d[i]);
+    }
+    std::fill(cell_b_.begin(), cell_b_.end(), 0.0);
+    transfer_.deposit(kappa_m_.data(), cell_b_);
+    for (int d = 0; d < dim_; ++d) {
+      u_old_[d] = f.u[d];
+      transfer_.interpolate(u_old_[d], u_old_at_p_[d]);
+    }
+  }
+#pragma omp parallel for schedule(static)
+  for (int c = 0; c < nc; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    const double vdt = g.volume(c) * dt;
+    const double b = params_.semi_implicit ? cell_b_[k] / vdt : 0.0;
+    for (int d = 0; d < dim_; ++d) f.source[d][k] = -cell_j_[d][k] / vdt + (b != 0.0 ? b * f.u[d][k] : 0.0);
+    f.source_implicit[k] = b;
+  }
+  return st;
+}
+
+void Coupler::correct(const fluid::FluidSolver& fs, ParticleStore& s, ExchangeStats& st) {
+  if (!feedback()) return;
+  const fluid::Grid& g = fs.grid();
+  const fluid::FluidFields& f = fs.fields();
+  const std::size_t n = s.size();
+  const int nc = g.cells();
+  const double dt = dt_;
+  // What the fluid received: sum_c V_c dt (source - source_implicit u^{n+1}).
+  for (int d = 0; d < dim_; ++d) {
+    double sum = 0.0;
+    for (int c = 0; c < nc; ++c) {
+      const auto k = static_cast<std::size_t>(c);
+      sum += g.volume(c) * dt * (f.source[d][k] - f.source_implicit[k] * f.u[d][k]);
+    }
+    st.to_fluid[d] = sum;
+  }
+  if (params_.semi_implicit) {
+    for (int d = 0; d < dim_; ++d) {
+      transfer_.interpolate(f.u[d], scratch_p_[d]);
+      double* u = s.u[d].data();
+      const double* un = scratch_p_[d].data();
+      const double* uo = u_old_at_p_[d].data();
+#pragma omp parallel for schedule(static) if (n > omp_threshold)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double du = kappa_[i] * (un[i] - uo[i]);
+        u[i] += du;
+        j_step_[d][i] += rho_p_ * sphere_volume(s.d[i]) * du;
+      }
+    }
+  }
+  for (int d = 0; d < dim_; ++d) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) sum += j_step_[d][i];
+    st.to_particles[d] = sum;
+  }
+}
+
+std::size_t Coupler::bytes() const noexcept {
+  std::size_t b = transfer_.bytes();
+  const auto add = [&](const std::vector<double>& v) { b += v.capacity() * sizeof(double); };
+  for (int d = 0; d < 3; ++d) {
+    add(j_kick_[d]); add(j_step_[d]); add(u_old_at_p_[d]); add(scratch_p_[d]); add(accel_[d]);
+    add(cell_j_[d]); add(u_old_[d]);
+  }
+  add(lambda_kick_); add(lambda_step_); add(kappa_m_); add(kappa_); add(cell_b_); add(cell_vol_);
+  return b;
+}
+
+std::vector<std::string> Coupler::array_names() const {
+  std::vector<std::string> v{"weights"};
+  if (feedback()) {
+    v.insert(v.end(), {"drag_impulse", "cell_drag_impulse", "cell_solid_volume"});
+    if (params_.semi_implicit) v.insert(v.end(), {"drag_lambda", "kappa", "cell_implicit_coefficient", "fluid_u_old"});
+  }
+  if (buoyancy_) v.push_back("pressure_gradient_accel");
+  return v;
+}
+
+}  // namespace sluice::coupling
