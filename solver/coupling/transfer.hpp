@@ -1,0 +1,120 @@
+// Transfer: particle <-> cell weights of the four-way coupling, used both ways.
+//
+//   interpolation (cell -> particle):  phi_i = sum_c w_ic phi_c
+//   deposition    (particle -> cell):  q_c  += sum_i w_ic q_i
+// with one set of weights w_ic per particle step, so the momentum the fluid receives is exactly
+// what the particles lose (sum_c w_ic = 1 for every particle i, to round-off), and deposition is
+// the transpose (adjoint) of interpolation: sum_c phi_c dep(q)_c = sum_i q_i interp(phi)_i.
+//
+// Weights (kernels/coupling/tent_kernel.hpp): w_ic = prod_d w_d(x_i[d], cell c's interval on d),
+// the product of the 1D tent-kernel masses of half-width h in the cell's extent along each axis;
+// faces are binary-searched, so stretched grids are fine. Along an axis:
+//  - a non-periodic end folds back (mirrors) the part of the kernel sticking out of the grid: the
+//    mirror image of the tent about the end face is added, so the 1D weights sum to 1 and stay
+//    continuous; with h longer than the axis the images repeat (method of images on [lo, hi]);
+//  - a periodic axis (Topology::periodic) wraps the kernel around;
+//  - in 2D the z axis has one cell and weight 1.
+// Solid cells (Topology::solid) get weight 0 and the particle's other weights are renormalised to
+// sum 1. A particle whose whole support is solid (it is inside an obstacle: a bug elsewhere, or
+// round-off at a corner) puts weight 1 on the nearest fluid cell (centre distance, lowest index on a
+// tie) and is counted in stranded(): this keeps the exchange exact instead of aborting a long run
+// from inside an OpenMP loop; the caller decides whether to report or stop.
+// Positions outside a non-periodic axis (should not happen: the walls keep particles in) are
+// clamped onto the end face; on a periodic axis any image is accepted.
+//
+// Storage: particle-major CSR (cell index, weight per entry) for interpolation, and its transpose,
+// cell-major with the entries of a cell in particle order, built by a stable counting sort with a
+// fixed chunking, so deposition sums each cell's contributions in particle-index order: bitwise the
+// same result for any thread count. Entries on solid cells are kept with weight exactly 0 (the
+// particle's entry count is then known before its weights are). Buffers only grow: after the first
+// update with the largest particle count no call allocates.
+// Units: positions and h in m; weights dimensionless; fields and values in any unit.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "solver/fluid/fields.hpp"
+#include "solver/fluid/grid.hpp"
+#include "solver/fluid/topology.hpp"
+#include "solver/particles/particle_store.hpp"
+
+namespace sluice::coupling {
+
+/// Per-particle weights over the fluid cells (the product of 1D tent-kernel cell masses per axis).
+class Transfer {
+ public:
+  /// grid/topology: the fluid's (solver/fluid/grid.hpp, topology.hpp); what is needed is copied, so
+  /// neither must outlive the Transfer. half_width: kernel half-width h [m] (> 0, finite), the same
+  /// along every in-plane axis; in 2D (grid.dim()==2) the z axis has one cell and weight 1.
+  Transfer(const fluid::Grid& grid, const fluid::Topology& topo, double half_width);
+
+  /// Recomputes the weights for the particles' current positions (call once per particle step,
+  /// after the drift).
+  void update(const ParticleStore& s);
+  /// Interpolation: out[i] = sum_c w_ic field[c] for each particle i (out resized to s.size()).
+  void interpolate(const fluid::CellArray& field, std::vector<double>& out) const;
+  /// Deposition: cell[c] += sum_i w_ic value[i] (value has size() entries, cell has grid cells).
+  /// Deterministic: each cell's contributions are summed in particle-index order, then added, so
+  /// the result is bitwise the same for any thread count.
+  void deposit(const double* value, fluid::CellArray& cell) const;
+
+  /// Number of (particle, cell) weight entries, bytes held (for memory reports).
+  [[nodiscard]] std::size_t entries() const noexcept { return cell_.size(); }
+  [[nodiscard]] std::size_t bytes() const noexcept;
+
+  // Additions (not needed by the time loop; for diagnostics and tests).
+  /// Number of particles of the last update().
+  [[nodiscard]] std::size_t size() const noexcept { return begin_.empty() ? 0 : begin_.size() - 1; }
+  [[nodiscard]] double half_width() const noexcept { return h_; }
+  /// Cells and weights of particle i (same length; weights sum to 1; solid cells weight 0).
+  [[nodiscard]] std::span<const int> cells(std::size_t i) const noexcept {
+    return {cell_.data() + begin_[i], begin_[i + 1] - begin_[i]};
+  }
+  [[nodiscard]] std::span<const double> weights(std::size_t i) const noexcept {
+    return {w_.data() + begin_[i], begin_[i + 1] - begin_[i]};
+  }
+  /// Particles of the last update() whose whole kernel support was solid (weight 1 put on the
+  /// nearest fluid cell instead).
+  [[nodiscard]] std::size_t stranded() const noexcept { return stranded_; }
+
+ private:
+  /// The cells one axis of a particle's kernel touches: `count` consecutive (unwrapped on a
+  /// periodic axis, taken modulo n there) cells from `first`; x is the clamped / wrapped position.
+  struct AxisRun {
+    double x;
+    long first;
+    long last;   ///< unwrapped cell holding x + h (periodic; may be >= first + count)
+    int count;
+  };
+  [[nodiscard]] AxisRun axis_run(int d, double x) const noexcept;
+  /// Fills the run's cell indices along d and their 1D weights (folded or wrapped).
+  void axis_weights(int d, const AxisRun& r, int* cell, double* w) const noexcept;
+  [[nodiscard]] int cell_of(int d, double s) const noexcept;            ///< cell holding s, clamped
+  [[nodiscard]] double face_unwrapped(int d, long j) const noexcept;    ///< periodic axes
+  [[nodiscard]] int nearest_fluid(const Vec3d& x) const noexcept;
+
+  int dim_;
+  double h_;
+  std::array<int, 3> n_{}, stride_{};
+  std::array<bool, 3> periodic_{};
+  std::array<std::vector<double>, 3> xf_;   // face coordinates per axis
+  std::vector<std::uint8_t> solid_;         // per cell
+  int cells_ = 0;
+
+  std::vector<std::size_t> begin_;   // particle -> first entry (size n + 1)
+  std::vector<int> cell_;            // entry -> cell
+  std::vector<double> w_;            // entry -> weight
+  std::vector<std::size_t> cbegin_;  // cell -> first transposed entry (size cells + 1)
+  std::vector<std::uint32_t> tp_;    // transposed entry -> particle
+  std::vector<double> tw_;           // transposed entry -> weight
+  std::vector<std::uint32_t> counts_;  // per-chunk histograms (chunks x cells)
+  std::vector<int> scratch_cell_;    // per-thread 1D cells (threads x sum n[d])
+  std::vector<double> scratch_w_;    // per-thread 1D weights
+  std::size_t stranded_ = 0;
+};
+
+}  // namespace sluice::coupling
