@@ -357,7 +357,7 @@ std::string origin_of(const Table& t) {
 // Sections, each from its table into its struct.
 
 /// Returns where t_end was written (for the checks that need the fluid settings).
-Loc read_run(Table& t, RunParams& run) {
+Loc read_run(Table& t, RunParams& run, bool& collision_statistics) {
   const toml::node* t_end_node = t.get("t_end");
   const Loc t_end_at = t_end_node ? loc_of(t_end_node->source()) : t.loc();
   if (auto v = t.required_number("t_end", positive)) run.t_end = *v;
@@ -365,6 +365,7 @@ Loc read_run(Table& t, RunParams& run) {
   run.output_interval = t.number("output_interval", run.output_interval, non_negative);
   if (auto s = t.string("output_dir")) run.output_dir = *s;
   if (auto v = t.integer("seed", 0, std::numeric_limits<std::int64_t>::max())) run.seed = static_cast<std::uint64_t>(*v);
+  if (auto b = t.boolean("collision_statistics")) collision_statistics = *b;
   if (run.dt > 0.0 && run.t_end > 0.0 && run.dt > run.t_end)
     t.error("dt", t.get("dt"), fmt::format("the time step {} is longer than t_end = {}", run.dt, run.t_end));
   return t_end_at;
@@ -844,12 +845,47 @@ std::optional<DiameterSpec> read_diameter(Table& t, bool allow_range) {
   return std::nullopt;
 }
 
-VelocitySpec read_velocity(Table& t, const Domain& dom) {
+/// What a [[particles.init]] source may refer to besides its own keys.
+struct SourceContext {
+  const Domain& dom;
+  std::uint64_t default_seed;
+  const fluid::FluidParams* solver;   ///< the solved fluid; nullptr without one
+};
+
+/// `velocity = [x, y, z]` (with `random_speed`) or `velocity = "inlet"` (the fluid's inlet profile).
+VelocitySpec read_velocity(Table& t, const SourceContext& ctx) {
   VelocitySpec v;
-  if (auto m = t.vec3("velocity")) v.mean = *m;
+  const toml::node* n = t.get("velocity");
+  if (n && n->is_string()) {
+    const std::string name = *n->value<std::string>();
+    int inlets = 0;
+    if (ctx.solver)
+      for (int s = 0; s < 2 * ctx.solver->dim; ++s)
+        inlets += ctx.solver->boundary[static_cast<std::size_t>(s)].kind == fluid::BoundaryKind::inlet ? 1 : 0;
+    if (name != "inlet")
+      t.error("velocity", n, fmt::format("expected an array of 3 numbers [x, y, z] or \"inlet\", got \"{}\"", name));
+    else if (!ctx.solver)
+      t.error("velocity", n,
+              "\"inlet\" takes the velocity of the fluid's inlet profile: it needs a solved fluid ([fluid.grid], "
+              "[fluid.boundary] with a side of kind = \"inlet\")");
+    else if (inlets != 1)
+      t.error("velocity", n,
+              inlets == 0 ? std::string("\"inlet\" needs a [fluid.boundary] side with kind = \"inlet\"")
+                          : fmt::format("\"inlet\" is ambiguous: the fluid has {} inlet sides", inlets));
+    else
+      v.from_inlet = true;
+    if (t.has("random_speed"))
+      t.error("random_speed", t.get("random_speed"), "cannot be combined with velocity = \"inlet\"");
+    return v;
+  }
+  if (n && !n->is_array())
+    t.error("velocity", n,
+            fmt::format("expected an array of 3 numbers [x, y, z] or \"inlet\", got {}", type_name(*n)));
+  else if (n)
+    if (auto m = t.as_vec3("velocity", *n)) v.mean = *m;
   v.random_speed = t.number("random_speed", 0.0, non_negative);
-  if (dom.planar && v.mean.z != 0.0)
-    t.error("velocity", t.get("velocity"), "must have a zero z component in a planar (2D) domain");
+  if (ctx.dom.planar && v.mean.z != 0.0)
+    t.error("velocity", n, "must have a zero z component in a planar (2D) domain");
   return v;
 }
 
@@ -894,7 +930,9 @@ void check_room(Table& t, const Domain& dom, const Vec3d& lo, const Vec3d& hi, d
   }
 }
 
-std::optional<InitSource> read_source(Table& t, const Domain& dom, std::uint64_t default_seed) {
+std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
+  const Domain& dom = ctx.dom;
+  const std::uint64_t default_seed = ctx.default_seed;
   InitSource src;
   src.origin = origin_of(t);
   if (!t.has("kind")) {
@@ -913,7 +951,7 @@ std::optional<InitSource> read_source(Table& t, const Domain& dom, std::uint64_t
       r.count = read_count(t, true);
       const auto d = read_diameter(t, true);
       read_region(t, dom, r.lo, r.hi);
-      r.velocity = read_velocity(t, dom);
+      r.velocity = read_velocity(t, ctx);
       if (!d) return std::nullopt;
       r.diameter = *d;
       check_room(t, dom, r.lo, r.hi, d->d_max);
@@ -934,7 +972,7 @@ std::optional<InitSource> read_source(Table& t, const Domain& dom, std::uint64_t
       l.count = read_count(t, false);
       const auto d = read_diameter(t, true);
       read_region(t, dom, l.lo, l.hi);
-      l.velocity = read_velocity(t, dom);
+      l.velocity = read_velocity(t, ctx);
       l.jitter = t.number("jitter", 0.0, unit_interval);
       const auto sp = t.number("spacing", positive);
       if (!d) return std::nullopt;
@@ -960,11 +998,24 @@ std::optional<InitSource> read_source(Table& t, const Domain& dom, std::uint64_t
       const auto to = t.vec3("to");
       if (!t.has("from")) t.missing("from", "an array of 3 numbers [x, y, z] (m)");
       if (!t.has("to")) t.missing("to", "an array of 3 numbers [x, y, z] (m)");
-      l.velocity = read_velocity(t, dom);
+      l.velocity = read_velocity(t, ctx);
+      if (auto s = t.vec3("stagger")) {
+        l.stagger = *s;
+        if (dom.planar && s->z != 0.0)
+          t.error("stagger", t.get("stagger"), "must have a zero z component in a planar (2D) domain");
+      }
       if (!d || !from || !to) return std::nullopt;
       l.diameter = d->d_min, l.from = *from, l.to = *to;
-      if (l.count > 1 && norm(l.to - l.from) / static_cast<double>(l.count - 1) < l.diameter)
-        t.error("count", t.get("count"), "the particles of the line would overlap (spacing < diameter)");
+      LineSource in_plane = l;   // what seeding places: planar positions on the mid-plane
+      if (dom.planar) in_plane.from.z = in_plane.to.z = in_plane.stagger.z = 0.0;
+      if (const double gap = seeding::line_min_separation(in_plane); gap < l.diameter) {
+        const bool staggered = norm(l.stagger) > 0.0;
+        t.error(staggered ? "stagger" : "count", t.get(staggered ? "stagger" : "count"),
+                fmt::format("the particles of the line would overlap: nearest centres {:.6g} m apart, less than "
+                            "the diameter {}{}",
+                            gap, l.diameter,
+                            staggered ? "" : " (fewer particles, a longer line, or a stagger = [dx, dy, dz] to zig-zag)"));
+      }
       src.how = l;
       break;
     }
@@ -1027,9 +1078,17 @@ std::optional<InitSource> read_source(Table& t, const Domain& dom, std::uint64_t
   return src;
 }
 
-void read_particles(Table& t, const CaseParams& c, ParticleParams& p) {
+/// Returns the number of [[particles.init]] entries written (parsed or not).
+std::size_t read_particles(Table& t, const CaseParams& c, ParticleParams& p) {
   p.density = t.number("density", p.density, positive);
-  if (auto d = t.choice<DragLawName>("drag", drag_names)) p.drag = *d;
+  const bool drag_given = t.has("drag");
+  const auto drag = t.choice<DragLawName>("drag", drag_names);
+  if (drag) p.drag = *drag;
+  const bool solved = c.fluid && c.fluid->solved();
+  if (solved && (drag || !drag_given) && p.drag == DragLawName::none)
+    t.error("drag", t.get("drag"),
+            "particles in a solved fluid need a drag law (\"stokes\", \"schiller_naumann\" or \"di_felice\"): "
+            "drag is what couples them");
   if (auto i = t.choice<IntegratorName>("integrator", integrator_names)) p.integrator = *i;
   const auto buoy = t.boolean("buoyancy");
   p.buoyancy = buoy.value_or(c.fluid.has_value());
@@ -1050,10 +1109,91 @@ void read_particles(Table& t, const CaseParams& c, ParticleParams& p) {
   std::vector<Table> srcs = t.tables("init");
   if (srcs.empty() && !t.has("init")) t.missing("init", "one or more [[particles.init]] sources");
   std::uint64_t index = 0;
+  const fluid::FluidParams* solver = solved ? &*c.fluid->solver : nullptr;
   for (Table& s : srcs) {
-    if (auto src = read_source(s, c.domain, c.run.seed + index)) p.init.push_back(std::move(*src));
+    if (auto src = read_source(s, SourceContext{c.domain, c.run.seed + index, solver})) p.init.push_back(std::move(*src));
     ++index;
   }
+  return srcs.size();
+}
+
+constexpr std::pair<std::string_view, CouplingMode> coupling_mode_names[] = {
+    {"one_way", CouplingMode::one_way}, {"two_way", CouplingMode::two_way}, {"four_way", CouplingMode::four_way}};
+
+/// [coupling] (the table may be absent: `t` null). Only called with particles and a solved fluid.
+CouplingParams read_coupling(Table* t, const ParticleParams& p) {
+  CouplingParams cp;
+  const bool collisions = p.collisions.has_value();
+  // Default: every interaction the case switches on.
+  cp.mode = collisions ? CouplingMode::four_way : CouplingMode::two_way;
+  if (!t) return cp;
+  if (auto m = t->choice<CouplingMode>("mode", coupling_mode_names)) {
+    cp.mode = *m;
+    if (*m == CouplingMode::four_way && !collisions)
+      t->error("mode", t->get("mode"),
+               "\"four_way\" includes particle-particle collisions: it needs [particles.collisions] (or use \"two_way\")");
+    else if (*m == CouplingMode::two_way && collisions)
+      t->error("mode", t->get("mode"),
+               "\"two_way\" leaves particle-particle collisions out, but [particles.collisions] is given: use "
+               "mode = \"four_way\" (or remove [particles.collisions])");
+  }
+  cp.kernel_width = t->number("kernel_width", cp.kernel_width, non_negative);
+  cp.alpha_floor = t->number("alpha_floor", cp.alpha_floor, open_unit);
+  if (auto v = t->integer("substeps", 1, 1'000'000)) cp.substeps = static_cast<int>(*v);
+  if (auto b = t->boolean("semi_implicit")) cp.semi_implicit = *b;
+  return cp;
+}
+
+/// [trajectories]: `n_init` sources were written, `init` holds them when all parsed.
+void read_trajectories(Table& t, const CaseParams& c, std::size_t n_init, TrajectoryParams& tr) {
+  const bool all_parsed = c.particles.init.size() == n_init;
+  const auto index_ok = [&](std::string_view key, const toml::node& n, std::optional<std::int64_t> v) {
+    if (v && (*v < 1 || static_cast<std::size_t>(*v) > n_init)) {
+      t.error(key, &n,
+              fmt::format("source {} does not exist: [[particles.init]] sources are numbered 1 .. {}", *v, n_init));
+      return false;
+    }
+    return v.has_value();
+  };
+  if (auto v = t.integer("every", 1, std::numeric_limits<std::int64_t>::max())) tr.every = static_cast<std::uint64_t>(*v);
+  if (const toml::node* n = t.get("sources")) {
+    const toml::array* a = n->as_array();
+    if (!a || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_integer(); })) {
+      t.error("sources", n, "expected an array of integers: 1-based indices of [[particles.init]] sources");
+    } else {
+      for (const toml::node& e : *a) {
+        const auto v = e.value<std::int64_t>();
+        if (index_ok("sources", e, v)) tr.sources.push_back(static_cast<std::size_t>(*v));
+      }
+    }
+  }
+  if (auto r = t.table("random")) {
+    const toml::node* sn = r->get("source");
+    std::optional<std::int64_t> src;
+    if (!sn) r->missing("source", "an integer: the 1-based index of a [[particles.init]] source");
+    else if (!sn->is_integer()) r->error("source", sn, fmt::format("expected an integer >= 1, got {}", type_name(*sn)));
+    else src = sn->value<std::int64_t>();
+    if (!r->has("count")) {
+      r->get("count");
+      r->missing("count", "an integer >= 1");
+    }
+    const auto count = r->integer("count", 1, std::numeric_limits<std::int64_t>::max());
+    tr.random_seed = static_cast<std::uint64_t>(
+        r->integer("seed", 0, std::numeric_limits<std::int64_t>::max()).value_or(static_cast<std::int64_t>(c.run.seed)));
+    if (sn && index_ok("source", *sn, src) && count) {
+      tr.random_source = static_cast<std::size_t>(*src);
+      tr.random_count = static_cast<std::size_t>(*count);
+      if (all_parsed) {
+        const std::size_t have = seeding::particle_count({c.particles.init[tr.random_source - 1]}, c.domain);
+        if (tr.random_count > have)
+          r->error("count", r->get("count"),
+                   fmt::format("source {} has {} particles, fewer than the {} to draw", tr.random_source, have,
+                               tr.random_count));
+      }
+    }
+  }
+  if (!t.has("sources") && !t.has("random"))
+    t.diags().add(t.loc(), t.path(), "records nothing: give sources = [...] and/or random = { source, count }");
 }
 
 /// Checks that need several sections at once.
@@ -1082,7 +1222,7 @@ void parse_root(const toml::table& root, Diags& d, std::string_view default_name
   c.name = top.string("name").value_or(std::string(default_name));
 
   Loc t_end_at;
-  if (auto t = top.table("run")) t_end_at = read_run(*t, c.run);
+  if (auto t = top.table("run")) t_end_at = read_run(*t, c.run, c.collision_statistics);
   else if (!top.has("run")) top.missing("run", "a [run] table");
   if (c.run.output_dir.empty()) c.run.output_dir = "out/" + c.name;
 
@@ -1102,15 +1242,31 @@ void parse_root(const toml::table& root, Diags& d, std::string_view default_name
     c.fluid = std::move(f);
   }
   const bool solved = c.fluid && c.fluid->solved();
-  if (solved && top.has("particles")) {
-    // Read nothing inside: its keys are not wrong, the combination is.
-    top.error("particles", top.get("particles"),
-              "coupling of particles with a solved fluid is not available yet: remove [particles], or the fluid "
-              "solver's tables ([fluid.grid], [fluid.boundary], ...) to keep a quiescent liquid");
-  } else if (auto t = top.table("particles")) {
-    read_particles(*t, c, c.particles);
+  bool particles = false;
+  std::size_t n_init = 0;
+  if (auto t = top.table("particles")) {
+    particles = true;
+    n_init = read_particles(*t, c, c.particles);
   } else if (!top.has("particles") && !solved) {
     top.missing("particles", "a [particles] table (or a solved fluid: [fluid.grid], ...)");
+  }
+  // [coupling]: exactly when particles meet a solved fluid (defaults without the table).
+  auto coupling_t = top.table("coupling");
+  if (coupling_t && !(particles && solved)) {
+    coupling_t->accept_all();   // its keys are not wrong, the combination is
+    top.error("coupling", top.get("coupling"),
+              fmt::format("[coupling] couples particles with a solved fluid, and this case has {}",
+                          !particles ? (solved ? "no [particles]" : "no [particles] and no solved fluid")
+                                     : "no solved fluid ([fluid.grid], [fluid.boundary], ...)"));
+  }
+  if (particles && solved) c.coupling = read_coupling(coupling_t ? &*coupling_t : nullptr, c.particles);
+  if (auto t = top.table("trajectories")) {
+    if (!particles) {
+      t->accept_all();
+      top.error("trajectories", top.get("trajectories"), "records particle paths: it needs [particles]");
+    } else {
+      read_trajectories(*t, c, n_init, c.trajectories);
+    }
   }
   if (d.empty()) cross_check(top, c, periodic_at, t_end_at);
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -50,6 +51,8 @@ class Rng {
 };
 
 Vec3d velocity_of(const VelocitySpec& v, Rng& rng, bool planar) {
+  // velocity = "inlet": at rest here; the scene sets the inlet-profile velocity after seeding.
+  if (v.from_inlet) return {};
   if (v.random_speed == 0.0) return v.mean;
   return v.mean + v.random_speed * rng.direction(planar);
 }
@@ -271,8 +274,7 @@ void place(Placer& pl, const LatticeSource& src, const std::string& origin) {
 void place(Placer& pl, const LineSource& src, const std::string& origin) {
   Rng rng(src.seed);
   for (std::size_t i = 0; i < src.count; ++i) {
-    const double f = src.count > 1 ? static_cast<double>(i) / static_cast<double>(src.count - 1) : 0.0;
-    const Vec3d x = planar_z(pl.dom, src.from + f * (src.to - src.from));
+    const Vec3d x = planar_z(pl.dom, line_position(src, i));
     const std::string why = pl.misfit(x, src.diameter);
     if (!why.empty())
       throw SeedingError(fmt::format("{}: particle {} of the line at ({:.6g}, {:.6g}, {:.6g}) {}", origin,
@@ -300,6 +302,36 @@ double mean_power(const DiameterSpec& d, int p) {
 }
 
 }  // namespace
+
+Vec3d line_position(const LineSource& src, std::size_t i) {
+  const double f = src.count > 1 ? static_cast<double>(i) / static_cast<double>(src.count - 1) : 0.0;
+  const Vec3d x = src.from + f * (src.to - src.from);
+  return i % 2 == 1 ? x + src.stagger : x;
+}
+
+double line_min_separation(const LineSource& src) {
+  if (src.count < 2) return std::numeric_limits<double>::infinity();
+  const Vec3d step = (1.0 / static_cast<double>(src.count - 1)) * (src.to - src.from);
+  const double h = norm(step);
+  // Particles i and i + k (k >= 1) are k step apart for even k, k step -+ stagger for odd k
+  // (sign by the parity of i). |k step +- s| >= k h - |s| exceeds the k = 1 distance h + |s|
+  // once k > 2 |s| / h + 1, so the k below that bound (and k = 2) decide.
+  const double s = norm(src.stagger);
+  const double k_bound = h > 0.0 ? std::min(static_cast<double>(src.count - 1), 2.0 * s / h + 2.0)
+                                 : static_cast<double>(std::min<std::size_t>(src.count - 1, 2));
+  const auto k_max = static_cast<std::size_t>(std::ceil(k_bound));
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 1; k <= k_max; ++k) {
+    const Vec3d a = static_cast<double>(k) * step;
+    if (k % 2 == 0) {
+      best = std::min(best, norm(a));
+    } else {
+      best = std::min(best, norm(a + src.stagger));                      // i even (i = 0 exists)
+      if (k + 2 <= src.count) best = std::min(best, norm(a - src.stagger));   // i odd: needs i + k <= count - 1
+    }
+  }
+  return best;
+}
 
 double requested_fraction(const RandomSource& src, bool planar) {
   const Vec3d ext = src.hi - src.lo;
@@ -345,7 +377,8 @@ double max_diameter(const std::vector<InitSource>& sources) {
   return d;
 }
 
-void seed_particles(ParticleStore& store, const std::vector<InitSource>& sources, const Domain& domain) {
+std::vector<IdRange> seed_particles(ParticleStore& store, const std::vector<InitSource>& sources,
+                                    const Domain& domain) {
   const std::size_t n_new = particle_count(sources, domain);
   double d_max = max_diameter(sources);
   for (double d : store.d) d_max = std::max(d_max, d);
@@ -355,7 +388,47 @@ void seed_particles(ParticleStore& store, const std::vector<InitSource>& sources
     pl.grid.insert(store, i);
     pl.next_id = std::max(pl.next_id, store.id[i] + 1);
   }
-  for (const InitSource& s : sources) std::visit([&](const auto& src) { place(pl, src, s.origin); }, s.how);
+  std::vector<IdRange> ranges;
+  ranges.reserve(sources.size());
+  for (const InitSource& s : sources) {
+    const std::uint64_t first = pl.next_id;
+    std::visit([&](const auto& src) { place(pl, src, s.origin); }, s.how);
+    ranges.emplace_back(first, pl.next_id);
+  }
+  return ranges;
+}
+
+std::vector<std::uint64_t> trajectory_ids(const TrajectoryParams& traj, const std::vector<IdRange>& ranges) {
+  const auto range_of = [&](std::size_t source, const char* what) -> const IdRange& {
+    if (source < 1 || source > ranges.size())
+      throw std::invalid_argument(fmt::format("trajectories: {} {} is not a source (there are {} [[particles.init]])",
+                                              what, source, ranges.size()));
+    return ranges[source - 1];
+  };
+  std::vector<std::uint64_t> ids;
+  for (std::size_t s : traj.sources) {
+    const IdRange& r = range_of(s, "source");
+    for (std::uint64_t id = r.first; id < r.second; ++id) ids.push_back(id);
+  }
+  if (traj.random_count > 0) {
+    const IdRange& r = range_of(traj.random_source, "random source");
+    const std::uint64_t n = r.second - r.first;
+    if (traj.random_count > n)
+      throw std::invalid_argument(fmt::format("trajectories: {} random particles requested from source {}, which has {}",
+                                              traj.random_count, traj.random_source, n));
+    // Selection sampling: id number t (0-based) of the n is taken with probability
+    // (still needed) / (still left), which draws a uniformly random subset of exactly `count`.
+    std::mt19937_64 gen(traj.random_seed);
+    std::uint64_t needed = traj.random_count;
+    for (std::uint64_t t = 0; t < n && needed > 0; ++t)
+      if (static_cast<double>(n - t) * uniform01(gen()) < static_cast<double>(needed)) {
+        ids.push_back(r.first + t);
+        --needed;
+      }
+  }
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  return ids;
 }
 
 }  // namespace sluice::seeding

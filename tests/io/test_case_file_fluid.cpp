@@ -376,11 +376,11 @@ TEST_CASE("case file, fluid: run and particles with a solved fluid") {
   SUBCASE("decimal t_end and dt are a whole number of steps") {
     CHECK_NOTHROW((void)read_case_string(replace(replace(base, "t_end = 1.0", "t_end = 0.3"), "dt = 0.1", "dt = 0.1"), "ok.toml"));
   }
-  SUBCASE("particles with a solved fluid are refused, for now") {
+  SUBCASE("particles in a solved fluid need a drag law (the default \"none\" is refused)") {
     const auto e = find(errors_of(with("[particles]\n[[particles.init]]\nkind = \"random\"\ncount = 3\ndiameter = 0.01\n")),
-                        "particles");
-    CHECK(e.line == 21);
-    CHECK(has(e.message, "coupling of particles with a solved fluid is not available yet"));
+                        "particles.drag");
+    CHECK(e.line == 21);   // drag not written: located at the [particles] header
+    CHECK(has(e.message, "need a drag law"));
   }
 }
 
