@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "kernels/fluid/inlet_profile.hpp"
 #include "solver/particles/seeding.hpp"
 
 namespace sluice {
@@ -155,6 +156,46 @@ std::string describe_fluid_solver(const fluid::FluidSolver& fs, double steady_to
   return s;
 }
 
+double inlet_profile_at(const fluid::InletParams& in, double y) {
+  switch (in.profile) {
+    case fluid::InletProfile::uniform: return fluid::uniform_profile(in.u_ref);
+    case fluid::InletProfile::parabolic: return fluid::parabolic_profile(y, in.span_lo, in.span_hi, in.u_ref);
+    case fluid::InletProfile::power_law:
+      return fluid::power_law_profile(y, in.axis_pos, in.radius, in.u_ref, in.exponent);
+  }
+  return 0.0;
+}
+
+/// Sources with velocity = "inlet": each particle gets the velocity of the (first) inlet side's
+/// profile at its position, normal to that side and into the domain (the seed scene's start-up
+/// particles "with the local fluid velocity" at the inlet section).
+void set_inlet_velocities(ParticleStore& s, const std::vector<InitSource>& sources,
+                          const std::vector<seeding::IdRange>& ranges, const fluid::FluidParams& fp) {
+  int side = -1;
+  for (int k = 0; k < 2 * fp.dim && side < 0; ++k)
+    if (fp.boundary[static_cast<std::size_t>(k)].kind == fluid::BoundaryKind::inlet) side = k;
+  for (std::size_t src = 0; src < sources.size(); ++src) {
+    const bool from_inlet = std::visit(
+        [](const auto& h) {
+          if constexpr (requires { h.velocity; }) return h.velocity.from_inlet;
+          else return false;
+        },
+        sources[src].how);
+    if (!from_inlet) continue;
+    if (side < 0) throw std::invalid_argument(sources[src].origin + ": velocity = \"inlet\" needs a fluid inlet side");
+    const fluid::InletParams& in = fp.boundary[static_cast<std::size_t>(side)].inlet;
+    const int normal = side / 2;
+    const double sign = side % 2 == 0 ? 1.0 : -1.0;
+    // Ids are placement indices (seeding.hpp), so the store index of id k is k.
+    for (std::uint64_t id = ranges[src].first; id < ranges[src].second; ++id) {
+      const auto i = static_cast<std::size_t>(id);
+      Vec3d v{};
+      v[normal] = sign * inlet_profile_at(in, s.x[static_cast<std::size_t>(in.axis)][i]);
+      s.set_velocity(i, v);
+    }
+  }
+}
+
 }  // namespace
 
 std::uint64_t Scene::step_count() const noexcept {
@@ -239,7 +280,11 @@ Scene build_scene(const CaseParams& p) {
   fields.omega = pp_friction || p.domain.wall.mu > 0.0;
   fields.fluid_at_p = p.coupling.has_value();   // the quiescent fluid is uniform: no arrays
   sc.particles = ParticleStore(fields);
-  seeding::seed_particles(sc.particles, p.particles.init, sc.domain);
+  const std::vector<seeding::IdRange> ranges = seeding::seed_particles(sc.particles, p.particles.init, sc.domain);
+  if (p.trajectories.any()) {
+    sc.tracked_ids = seeding::trajectory_ids(p.trajectories, ranges);
+    sc.track_every = p.trajectories.every;
+  }
 
   if (p.fluid && p.fluid->solved()) {
     sc.fluid_solver = std::make_unique<fluid::FluidSolver>(*p.fluid->solver);
@@ -250,6 +295,7 @@ Scene build_scene(const CaseParams& p) {
     if (!sc.particles.fields().fluid_at_p) throw std::logic_error("build_scene: coupled store without fluid fields");
   }
   sc.collision_statistics = p.collision_statistics;
+  if (sc.fluid_solver) set_inlet_velocities(sc.particles, p.particles.init, ranges, sc.fluid_solver->params());
 
   if (p.particles.collisions) {
     CollisionParams cp;
