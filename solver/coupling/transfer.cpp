@@ -37,6 +37,17 @@ Transfer::Transfer(const fluid::Grid& grid, const fluid::Topology& topo, double 
     periodic_[d] = topo.periodic(d);
     xf_[d].resize(static_cast<std::size_t>(n_[d]) + 1);
     for (int i = 0; i <= n_[d]; ++i) xf_[d][i] = grid.face(d, i);
+    // Four buckets per cell on average: on a uniform axis the walk is at most one face.
+    const int nb = 4 * n_[d];
+    const double lo = xf_[d][0], len = xf_[d][n_[d]] - lo;
+    bucket_scale_[d] = nb / len;
+    bucket_[d].resize(static_cast<std::size_t>(nb));
+    int i = 0;
+    for (int b = 0; b < nb; ++b) {
+      const double edge = lo + len * b / nb;
+      while (i + 1 < n_[d] && xf_[d][i + 1] <= edge) ++i;
+      bucket_[d][b] = i;
+    }
   }
   solid_.resize(static_cast<std::size_t>(cells_));
   for (int c = 0; c < cells_; ++c) solid_[c] = topo.solid(c) ? 1 : 0;
@@ -45,11 +56,18 @@ Transfer::Transfer(const fluid::Grid& grid, const fluid::Topology& topo, double 
 }
 
 int Transfer::cell_of(int d, double s) const noexcept {
+  // The cell [f_i, f_{i+1}) holding s, clamped to the axis: from the bucket's cell, walk up
+  // while the next face is at or below s, and down while the cell's low face is above s (the
+  // bucket index is a rounded guess). Same answer as a binary search over the faces.
   const std::vector<double>& f = xf_[d];
-  // First face above s, minus one: the cell [f_i, f_{i+1}) holding s. Clamped to the axis.
-  const auto it = std::upper_bound(f.begin(), f.end(), s);
-  const long i = static_cast<long>(it - f.begin()) - 1;
-  return static_cast<int>(std::clamp(i, 0L, static_cast<long>(n_[d]) - 1));
+  const int n = n_[d];
+  const double pos = (s - f[0]) * bucket_scale_[d];
+  const int nb = static_cast<int>(bucket_[d].size());
+  const int b = !(pos > 0.0) ? 0 : (pos >= nb ? nb - 1 : static_cast<int>(pos));   // NaN: 0
+  int i = bucket_[d][b];
+  while (i + 1 < n && f[i + 1] <= s) ++i;
+  while (i > 0 && f[i] > s) --i;
+  return i;
 }
 
 double Transfer::face_unwrapped(int d, long j) const noexcept {
@@ -94,31 +112,45 @@ void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const
   const double lo = xf_[d][0], hi = xf_[d][n], len = hi - lo, x = r.x;
   for (int e = 0; e < r.count; ++e) w[e] = 0.0;
   if (periodic_[d]) {
-    // Unwrapped cells from first to the one holding x + h; a cell seen twice (support > axis)
-    // accumulates into its one entry.
+    // Unwrapped cells from first to last (the one holding x + h); a cell seen twice (support
+    // longer than the axis) accumulates into its one entry. Each face's F is evaluated once and
+    // shared by the two cells it bounds (w = F(b) - F(a), the same numbers as cell_weight).
     for (int e = 0; e < r.count; ++e) {
       const long j = r.first + e;
       cell[e] = static_cast<int>(j - floor_div(j, n) * n);
     }
+    double f_lo = tent_cumulative(x, h_, face_unwrapped(d, r.first));
     for (long j = r.first; j <= r.last; ++j) {
-      const int e = static_cast<int>((j - r.first) % n);
-      w[e] += cell_weight(x, h_, face_unwrapped(d, j), face_unwrapped(d, j + 1));
+      const double f_hi = tent_cumulative(x, h_, face_unwrapped(d, j + 1));
+      w[(j - r.first) % n] += f_hi - f_lo;
+      f_lo = f_hi;
     }
     return;
   }
   for (int e = 0; e < r.count; ++e) cell[e] = static_cast<int>(r.first) + e;
+  const double* f = xf_[d].data() + r.first;
+  auto add_image = [&](double c) {
+    double f_lo = tent_cumulative(c, h_, f[0]);
+    for (int e = 0; e < r.count; ++e) {
+      const double f_hi = tent_cumulative(c, h_, f[e + 1]);
+      w[e] += f_hi - f_lo;
+      f_lo = f_hi;
+    }
+  };
   // Method of images on [lo, hi] with mirror (reflecting) ends: the tent at x + 2 k L and its
-  // mirror at 2 lo - x + 2 k L. Only images whose support reaches into the axis contribute; with
-  // h < L these are x itself and at most one mirror per end.
+  // mirror at 2 lo - x + 2 k L, wherever the support reaches into the axis. With h <= L these
+  // are x itself and at most one mirror per end (2 lo - x and 2 hi - x).
+  if (h_ <= len) {
+    add_image(x);
+    if (x - h_ < lo) add_image(2.0 * lo - x);
+    if (x + h_ > hi) add_image(2.0 * hi - x);
+    return;
+  }
   const long kmax = static_cast<long>(std::ceil(h_ / (2.0 * len))) + 1;
   for (long k = -kmax; k <= kmax; ++k) {
     for (int mirror = 0; mirror < 2; ++mirror) {
       const double c = (mirror ? 2.0 * lo - x : x) + 2.0 * static_cast<double>(k) * len;
-      if (!(c - h_ < hi && c + h_ > lo)) continue;
-      for (int e = 0; e < r.count; ++e) {
-        const int i = cell[e];
-        w[e] += cell_weight(c, h_, xf_[d][i], xf_[d][i + 1]);
-      }
+      if (c - h_ < hi && c + h_ > lo) add_image(c);
     }
   }
 }
@@ -290,6 +322,7 @@ std::size_t Transfer::bytes() const noexcept {
                   tp_.capacity() * sizeof(std::uint32_t) + tw_.capacity() * sizeof(double) +
                   counts_.capacity() * sizeof(std::uint32_t) + scratch_cell_.capacity() * sizeof(int) +
                   scratch_w_.capacity() * sizeof(double) + solid_.capacity();
+  for (const auto& v : bucket_) b += v.capacity() * sizeof(int);
   for (const auto& f : xf_) b += f.capacity() * sizeof(double);
   return b;
 }

@@ -102,6 +102,11 @@ class Transfer {
   std::array<int, 3> n_{}, stride_{};
   std::array<bool, 3> periodic_{};
   std::array<std::vector<double>, 3> xf_;   // face coordinates per axis
+  // Cell lookup per axis: the axis cut into equal buckets, each naming the cell that holds its
+  // low edge; a query starts there and walks the few faces to its cell (a stretched axis needs
+  // no binary search, whose mispredicted branches dominated update()).
+  std::array<std::vector<int>, 3> bucket_;
+  std::array<double, 3> bucket_scale_{};    // buckets per metre
   std::vector<std::uint8_t> solid_;         // per cell
   int cells_ = 0;
 

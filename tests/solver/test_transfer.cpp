@@ -125,6 +125,25 @@ TEST_CASE("transfer: tent kernel against literals") {
   }
 }
 
+TEST_CASE("transfer: the kernel folds back at a wall (literal weights)") {
+  // Uniform cells of width D = h = 0.1. A particle at the centre of wall cell i = 0 (x = D/2):
+  // its tent covers [-D/2, 3D/2]; masses 1/8 beyond the wall, 3/4 in cell 0, 1/8 in cell 1. The
+  // part beyond the wall is the mirror image's mass 1/8 in cell 0, so x-weights (7/8, 1/8). Along
+  // y the particle sits at an interior cell centre: (1/8, 3/4, 1/8). Renormalising the truncated
+  // kernel instead would give 6/7 in cell 0, not 7/8: this literal tells the two apart.
+  Mesh m(testing::box(2, {10, 10, 1}, {1.0, 1.0, 1.0}));
+  Transfer t(m.grid, m.topo, 0.1);
+  t.update(store_of({{0.05, 0.45, 0.5}}));
+  const auto d = dense(t, 0);
+  REQUIRE(d.size() == 6);   // 2 x 3 cells
+  const double wx[2] = {0.875, 0.125}, wy[3] = {0.125, 0.75, 0.125};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 3; ++j) {
+      // Products of eighths are exact; the cumulative values carry one rounding each (eps).
+      CHECK(std::abs(d.at(m.grid.index(i, 3 + j, 0)) - wx[i] * wy[j]) <= 4 * eps);
+    }
+}
+
 TEST_CASE("transfer: weights sum to 1") {
   SUBCASE("uniform 2D, h = one and a half cells") {
     Mesh m(seed_like(false));
