@@ -657,7 +657,14 @@ void read_boundaries(Table& fluid_t, const Domain& dom, bool turbulent, fluid::F
     const bool lo = p.boundary[2 * d].kind == fluid::BoundaryKind::periodic;
     const bool hi = p.boundary[2 * d + 1].kind == fluid::BoundaryKind::periodic;
     const int at = given[2 * d] ? 2 * d : 2 * d + 1;   // report where the user wrote something
-    if (lo != hi)
+    if (lo != hi && dom.periodic(d) && given[2 * d] != given[2 * d + 1])
+      // One side given on a periodic box: the other defaulted to periodic. Particles periodic
+      // with a fluid inlet/outflow is fine (the seed scene), but both sides must then be given.
+      bt->error(side_names[at], bt->get(side_names[at]),
+                fmt::format("{} is periodic by default (domain.periodic is set for {}), {} is not: give {} a kind "
+                            "too (e.g. \"outflow\"), or make both periodic",
+                            side_names[at ^ 1], axis_names[d].first, side_names[at], side_names[at ^ 1]));
+    else if (lo != hi)
       bt->error(side_names[at], bt->get(side_names[at]),
                 fmt::format("periodic must be set on both sides of an axis ({} and {})", side_names[2 * d],
                             side_names[2 * d + 1]));

@@ -2,7 +2,8 @@
 //
 // Every problem in the file is collected (not just the first): syntax errors, unknown keys (with a
 // "did you mean" suggestion), wrong types, values out of range, missing required keys, and
-// inconsistent combinations (a drag law without a fluid, more particles than a region can hold).
+// inconsistent combinations (a drag law without a fluid, more particles than a region can hold, a
+// coupling mode that contradicts [particles.collisions], velocity = "inlet" without a fluid inlet).
 // Each diagnostic names FILE:LINE:COLUMN, the full key path (e.g. `particles.collisions.e`, with
 // 0-based indices for arrays of tables: `particles.init[1].count`) and what is wrong. Parsing has
 // no side effect: callers validate everything before creating any output.

@@ -98,6 +98,14 @@ TEST_CASE("case file, coupling: particles in a solved fluid parse, with the docu
   CHECK(!std::get<RandomSource>(c.particles.init[1].how).velocity.from_inlet);
 }
 
+TEST_CASE("case file, coupling: particles periodic where the fluid is not: both fluid sides must be given") {
+  // x_hi left out defaults to periodic (the box is periodic in x) while x_lo is an inlet.
+  const auto e = find(errors_of(replace(base, "x_hi = { kind = \"outflow\" }\n", "")), "fluid.boundary.x_lo");
+  CHECK(e.line == 21);
+  CHECK(has(e.message, "x_hi is periodic by default"));
+  CHECK(has(e.message, "outflow"));
+}
+
 TEST_CASE("case file, coupling: the [coupling] keys") {
   std::string text = replace(base, "[particles.collisions]\ne = 0.9\n", "");
   text += "[coupling]\nmode = \"one_way\"\nkernel_width = 0.003\nalpha_floor = 0.3\nsubsteps = 4\nsemi_implicit = false\n";
