@@ -8,17 +8,22 @@
 //
 // Weights (kernels/coupling/tent_kernel.hpp): w_ic = prod_d w_d(x_i[d], cell c's interval on d),
 // the product of the 1D tent-kernel masses of half-width h in the cell's extent along each axis;
-// faces are binary-searched, so stretched grids are fine. Along an axis:
+// faces are looked up (bucket table, then a short walk), so stretched grids are fine. Along an axis:
 //  - a non-periodic end folds back (mirrors) the part of the kernel sticking out of the grid: the
 //    mirror image of the tent about the end face is added, so the 1D weights sum to 1 and stay
-//    continuous; with h longer than the axis the images repeat (method of images on [lo, hi]);
+//    continuous; with h longer than the axis the images repeat (method of images on [lo, hi]).
+//    Why a mirror and not a renormalised truncated kernel: interpolation then reads the field's
+//    even (zero-gradient) extension across the wall, and deposition gives the wall cells what the
+//    particle and its mirror image would, as at a symmetry plane; the kernel's shape inside the
+//    domain is not inflated;
 //  - a periodic axis (Topology::periodic) wraps the kernel around;
 //  - in 2D the z axis has one cell and weight 1.
 // Solid cells (Topology::solid) get weight 0 and the particle's other weights are renormalised to
-// sum 1. A particle whose whole support is solid (it is inside an obstacle: a bug elsewhere, or
-// round-off at a corner) puts weight 1 on the nearest fluid cell (centre distance, lowest index on a
-// tie) and is counted in stranded(): this keeps the exchange exact instead of aborting a long run
-// from inside an OpenMP loop; the caller decides whether to report or stop.
+// sum 1. A particle whose kernel puts no mass on any fluid cell (it is inside an obstacle: a bug
+// elsewhere) puts weight 1 on the nearest fluid cell (centre distance, periodic minimum image,
+// lowest index on a tie; its other entries keep weight 0) and is counted in stranded(): this keeps
+// the exchange exact instead of throwing from inside an OpenMP loop and aborting a long run; the
+// caller decides whether to report or stop.
 // Positions outside a non-periodic axis (should not happen: the walls keep particles in) are
 // clamped onto the end face; on a periodic axis any image is accepted.
 //
@@ -26,8 +31,8 @@
 // cell-major with the entries of a cell in particle order, built by a stable counting sort with a
 // fixed chunking, so deposition sums each cell's contributions in particle-index order: bitwise the
 // same result for any thread count. Entries on solid cells are kept with weight exactly 0 (the
-// particle's entry count is then known before its weights are). Buffers only grow: after the first
-// update with the largest particle count no call allocates.
+// particle's entry count is then known before its weights are). Buffers only grow: once an
+// update has seen the largest particle and entry counts (and thread count), no call allocates.
 // Units: positions and h in m; weights dimensionless; fields and values in any unit.
 #pragma once
 

@@ -186,7 +186,8 @@ TEST_CASE("transfer: weights sum to 1") {
     testing::set_periodic(p, 0);
     Mesh m(p);
     Transfer t(m.grid, m.topo, 0.25);
-    std::vector<Vec3d> xs = {{0.0, 0.5, 0}, {1.6, 0.5, 0}, {0.05, 0.5, 0}, {1.58, 0.02, 0}, {-0.3, 0.5, 0}, {1.3, 0.5, 0}};
+    std::vector<Vec3d> xs = {{0.0, 0.5, 0},   {1.6, 0.5, 0},  {0.05, 0.5, 0},
+                             {1.58, 0.02, 0}, {-0.3, 0.5, 0}, {1.3, 0.5, 0}};
     t.update(store_of(xs));
     check_partition_of_unity(t, m);
     // Wrapping: x = 0 and x = L are the same point; x = -0.3 is x = 1.3. Wrapping -0.3 rounds
@@ -224,7 +225,7 @@ TEST_CASE("transfer: weights sum to 1") {
   }
 }
 
-TEST_CASE("transfer: no weight on solid cells; a particle inside a solid block is stranded") {
+TEST_CASE("transfer: no weight on solid cells, and a particle inside a solid block is stranded") {
   Mesh m(seed_like());
   Transfer t(m.grid, m.topo, 1e-3);
   // Particles within 1.5 h of the block (above it and beside it), as in the seed scene behind the step.
@@ -288,7 +289,8 @@ TEST_CASE("transfer: deposit total equals the sum of the values (exact momentum 
     Mesh m(p);
     Transfer t(m.grid, m.topo, dim == 2 ? 1e-3 : 0.012);
     std::vector<Vec3d> xs;
-    for (const Vec3d& x : random_positions(3100, {0, 0, 0}, dim == 2 ? Vec3d{0.2, 0.03, 4e-4} : Vec3d{0.2, 0.12, 0.1}, 21))
+    const Vec3d hi = dim == 2 ? Vec3d{0.2, 0.03, 4e-4} : Vec3d{0.2, 0.12, 0.1};
+    for (const Vec3d& x : random_positions(3100, {0, 0, 0}, hi, 21))
       if (!(x.x < (dim == 2 ? 0.02 : 0.05) && x.y < (dim == 2 ? 0.005 : 0.03))) xs.push_back(x);
     const ParticleStore s = store_of(xs);
     t.update(s);
