@@ -97,12 +97,21 @@ CollisionEngine::CollisionEngine(const Domain& domain, CollisionParams params)
     n_hi[k] = -1.0;
     planes_.push_back(WallPlane{n_lo, dom_.lo[k], dom_.wall});
     planes_.push_back(WallPlane{n_hi, -dom_.hi[k], dom_.wall});
+    side_.push_back(records::box_side(k, false));
+    side_.push_back(records::box_side(k, true));
   }
+  n_box_planes_ = planes_.size();
   if (!(params_.skin_fraction > 0.0) || !(params_.skin_margin >= 1.0) || params_.max_substeps < 1 ||
       !(params_.speed_floor >= 0.0) || !(params_.max_bound_fraction > 0.0) || !(params_.neighbor_skin > 0.0))
     throw std::invalid_argument(
         "CollisionParams: need skin_fraction > 0, skin_margin >= 1, speed_floor >= 0, max_bound_fraction > 0, "
         "neighbor_skin > 0, max_substeps >= 1");
+}
+
+void CollisionEngine::set_recorder(CollisionRecorder* recorder) {
+  if (recorder && recorder->density() != params_.rho_p)
+    throw std::invalid_argument("CollisionEngine::set_recorder: the recorder's density differs from CollisionParams::rho_p");
+  rec_ = recorder;
 }
 
 void CollisionEngine::enable_logs(bool on) {
@@ -250,6 +259,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   sc.largest = std::max(sc.largest, mem.size());
   ++sc.processed;
   const std::uint32_t attempt = ++attempt_[r];
+  const std::size_t rec_w0 = sc.rec_wall.size(), rec_p0 = sc.rec_pair.size();
 
   std::vector<Event>& heap = sc.heap;
   heap.clear();
@@ -304,6 +314,11 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
                                           r, attempt});
       }
       const collision::Delta d = collision::collide_wall(n, b.u, b.w, b.r, Vec3d{}, mat);
+      if (rec_ && d.regime != collision::Regime::none) {  // b.u is still the pre-collision velocity
+        const double vn = dot(b.u, n);
+        const double vt = norm(b.u - vn * n);
+        sc.rec_wall.push_back(records::WallImpact{te, b.x, vn, vt, std::atan2(vn, vt), ids_[p], b.m, side_[w]});
+      }
       b.u += d.du1;
       if (rot_) b.w += d.dw1;
       if (d.regime != collision::Regime::none) ++cs.wall;
@@ -330,6 +345,13 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       const Vec3d r12 = dom_.separation(b.x, a.x);
       const Vec3d n = r12 * (1.0 / norm(r12));
       const collision::Delta d = collision::collide_pair(n, a.u, a.w, a.r, a.m, b.u, b.w, b.r, b.m, mat);
+      if (rec_ && d.regime != collision::Regime::none) {  // a.u, b.u are still pre-collision
+        const Vec3d g = a.u - b.u;
+        const double vn = dot(g, n);
+        const double vt = norm(g - vn * n);
+        sc.rec_pair.push_back(records::PairImpact{te, std::min(ids_[i], ids_[j]), std::max(ids_[i], ids_[j]), vn, vt,
+                                                  std::atan2(vn, vt)});
+      }
       a.u += d.du1;
       b.u += d.du2;
       if (rot_) {
@@ -359,9 +381,15 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     for (const std::uint32_t p : mem)
       if (touched_[p] == stamp_) restore(p);
     sc.failed.push_back(r);
+    if (rec_) {  // this attempt's records are void
+      sc.rec_wall.resize(rec_w0);
+      sc.rec_pair.resize(rec_p0);
+    }
     return;
   }
   cstats_[r] = cs;
+  if (rec_ && (sc.rec_wall.size() != rec_w0 || sc.rec_pair.size() != rec_p0))
+    sc.rec_segs.push_back(RecordSegment{r, attempt, rec_w0, sc.rec_wall.size(), rec_p0, sc.rec_pair.size()});
 }
 
 void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, double t0, double t1) {
@@ -474,8 +502,11 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   load(store, t);
   ids_ = store.id.data();
   sync_.assign(1, t);
+  // The engine stages per cluster in its scratch and hands accepted records over serially (stage 0).
+  if (rec_) rec_->begin_drift(1);
   if (n_ == 0 || !(dt > 0.0)) {
     if (n_ == 0) sync_.push_back(t + dt);
+    if (rec_) rec_->finish_drift();
     return st;
   }
   if (n_ >= kNone / 2) throw std::length_error("CollisionEngine: too many particles for 32-bit indices");
@@ -523,6 +554,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   if (static_cast<int>(scratch_.size()) < nthreads) scratch_.resize(static_cast<std::size_t>(nthreads));
   for (Scratch& sc : scratch_) {
     sc.impacts.clear();
+    sc.rec_wall.clear();
+    sc.rec_pair.clear();
+    sc.rec_segs.clear();
     sc.largest = 0;
     sc.overflow = false;
   }
@@ -723,12 +757,28 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       st.tc_elastic += cs.tc;
       events += cs.events;
     }
-    if (logs_) {
+    if (logs_ || rec_) {
+      // Final attempts of final clusters only: a cluster merged into another one is no root any
+      // more, and a redone one has a newer attempt number.
       for (const std::uint32_t r : roots_) flag_[r] = 1;
       for (Scratch& sc : scratch_) {
         for (const TaggedImpact& ti : sc.impacts)
           if (flag_[ti.root] && attempt_[ti.root] == ti.attempt) impacts_.push_back(ti.w);
         sc.impacts.clear();
+        if (rec_) {
+          std::vector<records::WallImpact>& wall_out = rec_->wall_stage(0);
+          std::vector<records::PairImpact>& pair_out = rec_->pair_stage(0);
+          for (const RecordSegment& g : sc.rec_segs)
+            if (flag_[g.root] && attempt_[g.root] == g.attempt) {
+              wall_out.insert(wall_out.end(), sc.rec_wall.begin() + static_cast<std::ptrdiff_t>(g.wall_begin),
+                              sc.rec_wall.begin() + static_cast<std::ptrdiff_t>(g.wall_end));
+              pair_out.insert(pair_out.end(), sc.rec_pair.begin() + static_cast<std::ptrdiff_t>(g.pair_begin),
+                              sc.rec_pair.begin() + static_cast<std::ptrdiff_t>(g.pair_end));
+            }
+          sc.rec_wall.clear();
+          sc.rec_pair.clear();
+          sc.rec_segs.clear();
+        }
       }
       for (const std::uint32_t r : roots_) flag_[r] = 0;
     }
@@ -759,6 +809,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
     x_end_[i] = body_[i].x;
     r_end_[i] = body_[i].r;
   }
+  if (rec_) rec_->finish_drift();  // sorts the drift's records: thread-count independent order
   if (logs_)  // thread-count independent order
     std::sort(impacts_.begin() + static_cast<std::ptrdiff_t>(impacts_before), impacts_.end(),
               [](const WallImpact& a, const WallImpact& b) {

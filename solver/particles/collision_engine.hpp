@@ -77,6 +77,13 @@
 //    store and persists across drifts; it is reset if the store size changes.
 //  * A runaway (more than max_events_per_step events in one drift) throws std::runtime_error.
 //
+// Recording (optional, set_recorder): every applied impact goes to a CollisionRecorder
+// (collision_record.hpp). A cluster stages its records in its thread's scratch and files them as
+// one segment tagged (root, attempt) when it finishes without breaking a bound (a broken attempt
+// truncates them at once); at the commit of the sub-interval only the segments of the final
+// attempts of the final clusters go to the recorder, so nothing a restart undid is recorded. Off
+// (nullptr) it costs one pointer test per collision and one per processed cluster.
+//
 // Determinism: results are bitwise identical for any number of OpenMP threads (the clusters are
 // independent, each is processed serially in the total event order, and every reduction is an
 // integer sum, a max, or a floating-point sum over fixed blocks added in block order). No heap allocation inside drift() after warm-up: all scratch buffers are
@@ -92,6 +99,7 @@
 #include "kernels/collision/hard_sphere.hpp"
 #include "kernels/core/vec3.hpp"
 #include "solver/particles/cell_list.hpp"
+#include "solver/particles/collision_record.hpp"
 #include "solver/particles/domain.hpp"
 #include "solver/particles/neighbor_list.hpp"
 #include "solver/particles/particle_store.hpp"
@@ -159,8 +167,16 @@ class CollisionEngine {
   /// means frictionless rotation-free spheres (mu must then be 0 for particles and walls).
   DriftStats drift(ParticleStore& store, double t, double dt);
 
-  /// Optional logs (off by default): per-particle pp collision counts (cumulative since enabled)
-  /// and every particle-wall impact (appended; clear it when read).
+  /// Records every applied impact of the following drifts into `recorder` (nullptr: none, the
+  /// default). The engine does not own it; it must outlive the drifts it records and have the
+  /// engine's density (CollisionParams::rho_p, else std::invalid_argument). Each drift calls its
+  /// begin_drift() and finish_drift().
+  void set_recorder(CollisionRecorder* recorder);
+  [[nodiscard]] CollisionRecorder* recorder() const noexcept { return rec_; }
+
+  /// Older optional logs (off by default; superseded by set_recorder): per-particle pp collision
+  /// counts by store index (cumulative since enabled) and every particle-wall impact with the
+  /// engine's plane index as `wall` and the angle in degrees (appended; clear it when read).
   void enable_logs(bool on);
   [[nodiscard]] const std::vector<std::uint32_t>& pp_counts() const noexcept { return pp_count_; }
   std::vector<WallImpact>& wall_impacts() noexcept { return impacts_; }
@@ -169,7 +185,11 @@ class CollisionEngine {
   [[nodiscard]] const std::vector<double>& sync_times() const noexcept { return sync_; }
   /// Wall planes: the box walls of the non-periodic axes (not z when planar), then extra planes.
   [[nodiscard]] const std::vector<WallPlane>& planes() const noexcept { return planes_; }
-  void add_plane(const WallPlane& p) { planes_.push_back(p); }
+  /// Adds a plane; its impacts are recorded with wall side records::extra_plane_side(j), j = 0, 1, ...
+  void add_plane(const WallPlane& p) {
+    side_.push_back(records::extra_plane_side(planes_.size() - n_box_planes_));
+    planes_.push_back(p);
+  }
   [[nodiscard]] const CollisionParams& params() const noexcept { return params_; }
   /// Size of the largest cluster in the last sub-interval (diagnostic for the choice of K).
   [[nodiscard]] std::size_t largest_cluster() const noexcept { return largest_cluster_; }
@@ -205,6 +225,12 @@ class CollisionEngine {
     std::uint32_t p;
     double need;  // displacement the particle would need at its current speed over the sub-interval
   };
+  /// The records one accepted cluster attempt staged: [wall_begin, wall_end) of Scratch::rec_wall
+  /// and [pair_begin, pair_end) of Scratch::rec_pair.
+  struct RecordSegment {
+    std::uint32_t root, attempt;
+    std::size_t wall_begin, wall_end, pair_begin, pair_end;
+  };
   struct ClusterStats {
     std::uint32_t pp = 0, wall = 0, tc = 0;
     std::size_t events = 0;
@@ -214,6 +240,9 @@ class CollisionEngine {
     std::vector<std::uint32_t> members, failed;
     std::vector<Violation> violations;
     std::vector<TaggedImpact> impacts;
+    std::vector<records::WallImpact> rec_wall;  // recorder staging (set_recorder)
+    std::vector<records::PairImpact> rec_pair;
+    std::vector<RecordSegment> rec_segs;
     std::size_t largest = 0, processed = 0;
     bool overflow = false;
   };
@@ -236,10 +265,13 @@ class CollisionEngine {
   Domain dom_;
   CollisionParams params_;
   std::vector<WallPlane> planes_;
+  std::vector<std::int32_t> side_;  // recorded wall side of each plane
+  std::size_t n_box_planes_ = 0;
+  CollisionRecorder* rec_ = nullptr;
   bool logs_ = false;
   bool rot_ = false;  // store has omega
   bool par_ = false;  // run the OpenMP loops in parallel this drift
-  const std::uint64_t* ids_ = nullptr;  // store ids during drift (wall log)
+  const std::uint64_t* ids_ = nullptr;  // store ids during drift (wall log, recorder)
 
   std::size_t n_ = 0;
   double r_max_ = 0.0, d_min_ = 0.0, l_max_ = 0.0, eps_ = 0.0;

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+
+#include <omp.h>
 
 #include "kernels/collision/contact_time.hpp"
 #include "kernels/collision/hard_sphere.hpp"
@@ -28,7 +31,7 @@ constexpr int max_bounces = 1000000;
 
 }  // namespace
 
-FreeFlightStats free_flight(ParticleStore& s, const Domain& dom, double dt) {
+FreeFlightStats free_flight(ParticleStore& s, const Domain& dom, double dt, CollisionRecorder* rec, double t) {
   const std::size_t n = s.size();
   const bool rot = s.fields().omega;
   // Walls: the two planes of each non-periodic axis (not z in a planar domain, where u_z = 0).
@@ -40,6 +43,8 @@ FreeFlightStats free_flight(ParticleStore& s, const Domain& dom, double dt) {
   std::size_t hits = 0;
   // Below a few thousand particles waking the thread team costs more than the sweep itself.
   constexpr std::size_t parallel_from = 4096;
+  if (rec) rec->begin_drift(omp_get_max_threads());
+  const double rho = rec ? rec->density() : 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : hits) if (n >= parallel_from)
   for (std::size_t i = 0; i < n; ++i) {
     Vec3d x = s.position(i);
@@ -47,6 +52,7 @@ FreeFlightStats free_flight(ParticleStore& s, const Domain& dom, double dt) {
     Vec3d w = rot ? s.angular(i) : Vec3d{};
     const double r = 0.5 * s.d[i];
     double left = dt;
+    double flown = 0.0;  // time since the start of the step (stamps the records)
     for (int bounce = 0; bounce < max_bounces && left > 0.0; ++bounce) {
       // Earliest wall contact among the walls this particle moves towards.
       double t_hit = collision::no_contact;
@@ -66,11 +72,21 @@ FreeFlightStats free_flight(ParticleStore& s, const Domain& dom, double dt) {
         x[k] = std::clamp(x[k], dom.lo[k] + r, dom.hi[k] - r);
       }
       left -= fly;
+      flown += fly;
       if (hit_axis < 0 || t_hit > fly) break;  // no wall reached in what was left of the step
       // n points from the particle towards the wall it touches.
       Vec3d nrm{};
       nrm[hit_axis] = hit_hi ? 1.0 : -1.0;
       const collision::Delta dv = collision::collide_wall(nrm, u, w, r, Vec3d{}, dom.wall);
+      if (rec && dv.regime != collision::Regime::none) {  // u is still the pre-collision velocity
+        const double vn = dot(u, nrm);
+        const double vt = norm(u - vn * nrm);
+        const double d = s.d[i];
+        rec->wall_stage(omp_get_thread_num())
+            .push_back(records::WallImpact{t + flown, x, vn, vt, std::atan2(vn, vt), s.id[i],
+                                           rho * (std::numbers::pi / 6.0) * d * d * d,
+                                           records::box_side(hit_axis, hit_hi)});
+      }
       u += dv.du1;
       if (rot) w += dv.dw1;
       // An impact the operator declined (grazing, n.G0 <= 0) would be found again at t = 0:
@@ -84,6 +100,7 @@ FreeFlightStats free_flight(ParticleStore& s, const Domain& dom, double dt) {
     s.set_velocity(i, u);
     if (rot) s.set_angular(i, w);
   }
+  if (rec) rec->finish_drift();
   return {hits};
 }
 

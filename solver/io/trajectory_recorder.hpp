@@ -1,0 +1,70 @@
+// TrajectoryRecorder: the paths of a chosen set of particles (by id), sampled whenever the time
+// loop asks, written as trajectories.h5 (HDF5 1.10 C API, docs/output.md, section
+// `trajectories.h5`, its own format_version, 1):
+//
+//   /            attributes: format_version (int32, 1), sluice_version (string),
+//                            samples (uint64): M, particles (uint64): K
+//   /time        float64 (M)        s     sample times
+//   /id          uint64  (K)        -     tracked ids, in the order given to the constructor
+//   /position    float64 (M, K, 3)  m     centre of particle k at sample m
+//   /velocity    float64 (M, K, 3)  m/s   its translational velocity
+// Every dataset carries a string attribute `units`. A tracked id that is not in the store at a
+// sample (not inserted yet, or removed) has NaN position and velocity there.
+//
+// Lookup: the store index of each tracked id is cached and checked at every sample (K compares);
+// only when the store order changed (CollisionEngine::sort_by_cell, insertions, removals) is it
+// rebuilt with one pass over the store. Memory: 6 doubles per particle and sample
+// (150 particles x 1000 samples: 7 MB). Units: SI.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <unordered_map>
+#include <vector>
+
+#include "kernels/core/vec3.hpp"
+#include "solver/particles/particle_store.hpp"
+
+namespace sluice {
+
+/// Format version of trajectories.h5 (root attribute format_version).
+inline constexpr int trajectory_format_version = 1;
+
+class TrajectoryRecorder {
+ public:
+  /// Tracks these ids (each at most once, else std::invalid_argument); none is allowed.
+  explicit TrajectoryRecorder(std::vector<std::uint64_t> ids);
+
+  /// Appends one sample at time t [s] of every tracked particle of `store`.
+  void sample(double t, const ParticleStore& store);
+
+  /// Writes every sample so far to a new HDF5 file (replacing any file of that name); may be
+  /// called again later (e.g. at every snapshot) to rewrite it. Throws OutputError
+  /// (hdf5_snapshot.hpp) whose message starts with the file name.
+  void write(const std::filesystem::path& file) const;
+
+  [[nodiscard]] const std::vector<std::uint64_t>& ids() const noexcept { return ids_; }
+  [[nodiscard]] std::size_t samples() const noexcept { return time_.size(); }
+  [[nodiscard]] const std::vector<double>& times() const noexcept { return time_; }
+  /// Position / velocity of tracked particle k (index into ids()) at sample m.
+  [[nodiscard]] Vec3d position(std::size_t m, std::size_t k) const noexcept { return at(pos_, m, k); }
+  [[nodiscard]] Vec3d velocity(std::size_t m, std::size_t k) const noexcept { return at(vel_, m, k); }
+  /// Reserves room for this many samples.
+  void reserve(std::size_t samples);
+
+ private:
+  [[nodiscard]] Vec3d at(const std::vector<double>& v, std::size_t m, std::size_t k) const noexcept {
+    const std::size_t o = 3 * (m * ids_.size() + k);
+    return {v[o], v[o + 1], v[o + 2]};
+  }
+  void relocate(const ParticleStore& store);
+
+  std::vector<std::uint64_t> ids_;
+  std::unordered_map<std::uint64_t, std::size_t> slot_;  // id -> k
+  std::vector<std::size_t> index_;                       // k -> store index (npos: absent)
+  std::vector<double> time_;
+  std::vector<double> pos_, vel_;  // (M, K, 3) row-major
+};
+
+}  // namespace sluice

@@ -1,0 +1,83 @@
+// CollisionRecorder: see collision_record.hpp.
+#include "solver/particles/collision_record.hpp"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <stdexcept>
+
+namespace sluice {
+
+namespace {
+
+using records::PairImpact;
+using records::WallImpact;
+
+// Bit patterns, so that the order is total even between values that compare equal (-0.0, 0.0):
+// records equal under it are bitwise equal, and the sorted sequence is unique.
+inline std::uint64_t bits(double v) noexcept { return std::bit_cast<std::uint64_t>(v); }
+
+bool wall_before(const WallImpact& a, const WallImpact& b) noexcept {
+  if (a.t != b.t) return a.t < b.t;
+  if (a.id != b.id) return a.id < b.id;
+  if (a.wall != b.wall) return a.wall < b.wall;
+  const std::array<std::uint64_t, 8> ka{bits(a.t), bits(a.x.x), bits(a.x.y), bits(a.x.z),
+                                        bits(a.v_n), bits(a.v_t), bits(a.angle), bits(a.mass)};
+  const std::array<std::uint64_t, 8> kb{bits(b.t), bits(b.x.x), bits(b.x.y), bits(b.x.z),
+                                        bits(b.v_n), bits(b.v_t), bits(b.angle), bits(b.mass)};
+  return ka < kb;
+}
+
+bool pair_before(const PairImpact& a, const PairImpact& b) noexcept {
+  if (a.t != b.t) return a.t < b.t;
+  if (a.id_a != b.id_a) return a.id_a < b.id_a;
+  if (a.id_b != b.id_b) return a.id_b < b.id_b;
+  const std::array<std::uint64_t, 4> ka{bits(a.t), bits(a.v_n), bits(a.v_t), bits(a.angle)};
+  const std::array<std::uint64_t, 4> kb{bits(b.t), bits(b.v_n), bits(b.v_t), bits(b.angle)};
+  return ka < kb;
+}
+
+}  // namespace
+
+CollisionRecorder::CollisionRecorder(double rho_p, std::size_t expected_ids) : rho_p_(rho_p), counts_(expected_ids, 0) {
+  if (!(rho_p > 0.0)) throw std::invalid_argument("CollisionRecorder: the particle density must be > 0");
+}
+
+void CollisionRecorder::begin_drift(int threads) {
+  const std::size_t n = static_cast<std::size_t>(std::max(threads, 1));
+  if (stages_.size() < n) stages_.resize(n);
+  for (Stage& s : stages_) {
+    s.wall.clear();
+    s.pair.clear();
+  }
+}
+
+void CollisionRecorder::finish_drift() {
+  const std::size_t w0 = wall_.size(), p0 = pair_.size();
+  for (Stage& s : stages_) {
+    wall_.insert(wall_.end(), s.wall.begin(), s.wall.end());
+    pair_.insert(pair_.end(), s.pair.begin(), s.pair.end());
+    s.wall.clear();
+    s.pair.clear();
+  }
+  std::sort(wall_.begin() + static_cast<std::ptrdiff_t>(w0), wall_.end(), wall_before);
+  std::sort(pair_.begin() + static_cast<std::ptrdiff_t>(p0), pair_.end(), pair_before);
+  for (std::size_t k = p0; k < pair_.size(); ++k) {
+    const std::uint64_t hi = pair_[k].id_b;  // id_a < id_b
+    if (hi >= counts_.size()) counts_.resize(static_cast<std::size_t>(hi) + 1, 0);
+    ++counts_[static_cast<std::size_t>(pair_[k].id_a)];
+    ++counts_[static_cast<std::size_t>(hi)];
+  }
+}
+
+void CollisionRecorder::clear() {
+  for (Stage& s : stages_) {
+    s.wall.clear();
+    s.pair.clear();
+  }
+  wall_.clear();
+  pair_.clear();
+  std::fill(counts_.begin(), counts_.end(), 0);
+}
+
+}  // namespace sluice

@@ -1,0 +1,142 @@
+// TrajectoryRecorder (solver/io/trajectory_recorder.hpp): samples follow ids through a reordered
+// store, absent ids are NaN, and trajectories.h5 reads back (HDF5 C API) with the documented
+// layout.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <hdf5.h>
+
+#include "solver/io/hdf5_snapshot.hpp"
+#include "solver/io/trajectory_recorder.hpp"
+#include "tests/support/temp_dir.hpp"
+
+using namespace sluice;
+
+namespace {
+
+// Particle id i sits at (i, 10 t, 0) with velocity (0, 10, -i) at time t.
+ParticleStore store_at(double t, const std::vector<std::uint64_t>& ids) {
+  ParticleStore s;
+  for (const std::uint64_t i : ids) {
+    const double x = static_cast<double>(i);
+    s.push_back(i, {x, 10.0 * t, 0.0}, {0.0, 10.0, -x}, 1e-3);
+  }
+  return s;
+}
+
+std::vector<hsize_t> dims_of(hid_t f, const char* path) {
+  const hid_t set = H5Dopen2(f, path, H5P_DEFAULT);
+  REQUIRE(set >= 0);
+  const hid_t space = H5Dget_space(set);
+  std::vector<hsize_t> d(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space)));
+  H5Sget_simple_extent_dims(space, d.data(), nullptr);
+  H5Sclose(space);
+  H5Dclose(set);
+  return d;
+}
+
+template <class T>
+std::vector<T> read(hid_t f, const char* path, hid_t mem_type, std::size_t n) {
+  std::vector<T> v(n);
+  const hid_t set = H5Dopen2(f, path, H5P_DEFAULT);
+  REQUIRE(set >= 0);
+  if (n > 0) REQUIRE(H5Dread(set, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
+  H5Dclose(set);
+  return v;
+}
+
+template <class T>
+T attribute(hid_t where, const char* name, hid_t mem_type) {
+  T v{};
+  const hid_t a = H5Aopen(where, name, H5P_DEFAULT);
+  REQUIRE(a >= 0);
+  REQUIRE(H5Aread(a, mem_type, &v) >= 0);
+  H5Aclose(a);
+  return v;
+}
+
+std::string units(hid_t f, const char* object) {
+  const hid_t a = H5Aopen_by_name(f, object, "units", H5P_DEFAULT, H5P_DEFAULT);
+  REQUIRE(a >= 0);
+  const hid_t t = H5Aget_type(a);
+  std::string v(H5Tget_size(t), '\0');
+  REQUIRE(H5Aread(a, t, v.data()) >= 0);
+  H5Tclose(t);
+  H5Aclose(a);
+  return v.substr(0, v.find('\0'));
+}
+
+}  // namespace
+
+TEST_CASE("records: trajectories follow ids through a reordered store; absent ids are NaN") {
+  TrajectoryRecorder tr({3, 0, 42});
+  tr.sample(0.0, store_at(0.0, {0, 1, 2, 3, 4}));
+  tr.sample(0.5, store_at(0.5, {4, 3, 2, 1, 0}));  // reordered (as sort_by_cell would)
+  tr.sample(1.0, store_at(1.0, {4, 3, 2, 1, 0, 42}));  // id 42 appears
+  REQUIRE(tr.samples() == 3);
+  CHECK(tr.times() == std::vector<double>{0.0, 0.5, 1.0});
+  for (std::size_t m = 0; m < 3; ++m) {
+    const double t = tr.times()[m];
+    // Exact: the values are copied, not computed.
+    CHECK(tr.position(m, 0).x == 3.0);
+    CHECK(tr.position(m, 0).y == 10.0 * t);
+    CHECK(tr.velocity(m, 0).z == -3.0);
+    CHECK(tr.position(m, 1).x == 0.0);
+    CHECK(tr.velocity(m, 1).y == 10.0);
+  }
+  CHECK(std::isnan(tr.position(0, 2).x));
+  CHECK(std::isnan(tr.velocity(1, 2).z));
+  CHECK(tr.position(2, 2).x == 42.0);
+  CHECK(tr.velocity(2, 2).z == -42.0);
+  CHECK_THROWS_AS(TrajectoryRecorder({1, 2, 1}), std::invalid_argument);
+}
+
+TEST_CASE("records: trajectories.h5 round trip with the documented layout") {
+  const std::vector<std::uint64_t> ids{7, 2, 5};
+  TrajectoryRecorder tr(ids);
+  const std::size_t m = 4, k = ids.size();
+  for (std::size_t j = 0; j < m; ++j) tr.sample(0.1 * static_cast<double>(j), store_at(0.1 * j, {0, 1, 2, 5, 7}));
+  testing::TempDir dir("trajectories");
+  const auto file = dir.path() / "trajectories.h5";
+  tr.write(file);
+
+  const hid_t f = H5Fopen(file.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  CHECK(attribute<std::int32_t>(f, "format_version", H5T_NATIVE_INT32) == 1);
+  CHECK(attribute<std::uint64_t>(f, "samples", H5T_NATIVE_UINT64) == m);
+  CHECK(attribute<std::uint64_t>(f, "particles", H5T_NATIVE_UINT64) == k);
+  CHECK(dims_of(f, "/time") == std::vector<hsize_t>{m});
+  CHECK(dims_of(f, "/id") == std::vector<hsize_t>{k});
+  CHECK(dims_of(f, "/position") == std::vector<hsize_t>{m, k, 3});
+  CHECK(dims_of(f, "/velocity") == std::vector<hsize_t>{m, k, 3});
+  CHECK(read<double>(f, "/time", H5T_NATIVE_DOUBLE, m) == tr.times());
+  CHECK(read<std::uint64_t>(f, "/id", H5T_NATIVE_UINT64, k) == ids);
+  const auto pos = read<double>(f, "/position", H5T_NATIVE_DOUBLE, 3 * m * k);
+  const auto vel = read<double>(f, "/velocity", H5T_NATIVE_DOUBLE, 3 * m * k);
+  std::size_t bad = 0;
+  for (std::size_t j = 0; j < m; ++j)
+    for (std::size_t q = 0; q < k; ++q)
+      for (int a = 0; a < 3; ++a) {
+        const std::size_t o = 3 * (j * k + q) + static_cast<std::size_t>(a);
+        bad += pos[o] != tr.position(j, q)[a];
+        bad += vel[o] != tr.velocity(j, q)[a];
+      }
+  CHECK(bad == 0);
+  CHECK(pos[3 * (2 * k + 1)] == 2.0);  // row (sample 2, particle id 2): x = id
+  CHECK(units(f, "/time") == "s");
+  CHECK(units(f, "/position") == "m");
+  CHECK(units(f, "/velocity") == "m/s");
+  CHECK(units(f, "/id") == "-");
+  H5Fclose(f);
+
+  const auto bad_file = dir.path() / "missing" / "trajectories.h5";
+  try {
+    tr.write(bad_file);
+    FAIL("no OutputError");
+  } catch (const OutputError& e) {
+    CHECK(std::string(e.what()).find(bad_file.string()) == 0);
+  }
+}
