@@ -247,6 +247,18 @@ std::string Scene::describe() const {
   } else {
     s += "collisions  off (free flight with wall bounces)\n";
   }
+  if (coupler) {
+    const CouplingParams& c = coupler->params();
+    const char* mode = c.mode == CouplingMode::one_way ? "one-way (the fluid moves the particles; nothing deposited)"
+                       : c.mode == CouplingMode::two_way ? "two-way (drag reaction and alpha_f deposited)"
+                                                         : "four-way (two-way plus particle-particle collisions)";
+    s += fmt::format("coupling    {}, tent kernel half-width {} m, {} particle step(s) per fluid step, drag reaction {}, "
+                     "alpha_f floor {}\n",
+                     mode, coupler->kernel_width(), c.substeps, c.semi_implicit ? "semi-implicit" : "explicit",
+                     c.alpha_floor);
+    s += fmt::format("            pressure-gradient force (buoyancy) {}\n",
+                     buoyancy ? "on: -grad p / rho_p of the solved pressure" : "off");
+  }
   std::string fields;
   for (const std::string& f : particles.field_names()) fields += (fields.empty() ? "" : ", ") + f;
   s += fmt::format("particles   {}, rho_p = {} kg/m^3, fields: {}\n", particles.size(), kick.rho_p, fields);

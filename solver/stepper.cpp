@@ -313,6 +313,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
       {
         Phase timer(sum.wall_drift);
         const DriftCounts c = drift(p, t + k * h, h);
+        cp.moved();
         sum.pp_collisions += c.pp;
         sum.wall_collisions += c.wall;
         sum.tc_elastic += c.tc_elastic;

@@ -61,6 +61,12 @@ void Coupler::resize(std::size_t n) {
     for (int d = 0; d < 3; ++d) accel_[d].assign(n, 0.0);
 }
 
+void Coupler::ensure_weights(const ParticleStore& s) {
+  if (weights_current_ && transfer_.size() == s.size()) return;
+  transfer_.update(s);
+  weights_current_ = true;
+}
+
 ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
   resize(s.size());
   ExchangeStats st;
@@ -72,8 +78,6 @@ ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
     // deposit() also wrote a drag source of zero impulses; clear it (nothing has moved yet).
     for (int d = 0; d < dim_; ++d) std::fill(f.source[d].begin(), f.source[d].end(), 0.0);
     std::fill(f.source_implicit.begin(), f.source_implicit.end(), 0.0);
-  } else {
-    transfer_.update(s);
   }
   gather(fs, s);
   return st;
@@ -81,7 +85,7 @@ ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
 
 void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
   resize(s.size());
-  transfer_.update(s);
+  ensure_weights(s);
   const fluid::FluidFields& f = fs.fields();
   for (int d = 0; d < dim_; ++d) transfer_.interpolate(f.u[d], s.u_f[d]);
   for (int d = dim_; d < 3; ++d) s.u_f[d].assign(s.size(), 0.0);
@@ -137,7 +141,7 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
   ExchangeStats st;
   if (!feedback()) return st;
   resize(s.size());
-  transfer_.update(s);
+  ensure_weights(s);
   const fluid::Grid& g = fs.grid();
   const fluid::Topology& topo = fs.topology();
   fluid::FluidFields& f = fs.fields();

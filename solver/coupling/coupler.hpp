@@ -66,8 +66,11 @@ class Coupler {
   /// t = 0: alpha_f of the initial particles at all three time levels (no spurious d alpha/dt in
   /// the first step) and the fluid at the particles.
   ExchangeStats initialise(fluid::FluidSolver& fs, ParticleStore& s);
-  /// The fluid's current fields at the particles' current positions (recomputes the weights).
+  /// The fluid's current fields at the particles' current positions.
   void gather(fluid::FluidSolver& fs, ParticleStore& s);
+  /// The particles have moved (after a drift): the weights are recomputed at the next gather or
+  /// deposit, and only then (an update costs about twenty interpolations).
+  void moved() noexcept { weights_current_ = false; }
 
   /// Start of a fluid step: zero the accumulated drag impulses.
   void begin_step();
@@ -90,6 +93,7 @@ class Coupler {
 
  private:
   void resize(std::size_t n);
+  void ensure_weights(const ParticleStore& s);
 
   CouplingParams params_;
   double rho_p_;
@@ -98,6 +102,7 @@ class Coupler {
   double h_;
   double dt_ = 0.0;
   Transfer transfer_;
+  bool weights_current_ = false;
   // Per particle.
   std::array<std::vector<double>, 3> j_kick_, j_step_;   ///< impulse of the last kick / of the step
   std::vector<double> lambda_kick_, lambda_step_, kappa_m_, kappa_;
