@@ -87,7 +87,7 @@
 // Determinism: results are bitwise identical for any number of OpenMP threads (the clusters are
 // independent, each is processed serially in the total event order, and every reduction is an
 // integer sum, a max, or a floating-point sum over fixed blocks added in block order). No heap allocation inside drift() after warm-up: all scratch buffers are
-// members and only grow.
+// members and only grow (with a recorder set, its run-long sequences grow as impacts accumulate).
 // Units: SI (m, s, kg, m/s, rad/s).
 #pragma once
 
