@@ -226,7 +226,7 @@ TEST_CASE("records: the engine refuses a recorder of another density") {
   CHECK_THROWS_AS(CollisionRecorder(0.0), std::invalid_argument);
 }
 
-TEST_CASE("records: dense gas: counts equal the drift statistics, restarts undo their records, 1 vs 2 threads bitwise") {
+TEST_CASE("records: dense gas: counts equal the drift statistics and restarts undo their records and 1 vs 2 threads are bitwise equal") {
   const double rho = dense_params().rho_p;
   CollisionRecorder r1(rho), r2(rho);
   const GasRun a = run_gas(1, &r1);
@@ -408,7 +408,7 @@ TEST_CASE("records: collisions.h5 round trip with the documented layout") {
   H5Fclose(f);
 }
 
-TEST_CASE("records: an empty recorder gives empty datasets; a bad path throws OutputError naming the file") {
+TEST_CASE("records: an empty recorder gives empty datasets and a bad path throws OutputError naming the file") {
   CollisionRecorder rec(2650.0);
   ParticleStore s;
   s.push_back(5, {0.5, 0.5, 0.5}, {}, 1e-3);

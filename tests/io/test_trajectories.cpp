@@ -71,7 +71,7 @@ std::string units(hid_t f, const char* object) {
 
 }  // namespace
 
-TEST_CASE("records: trajectories follow ids through a reordered store; absent ids are NaN") {
+TEST_CASE("records: trajectories follow ids through a reordered store and absent ids are NaN") {
   TrajectoryRecorder tr({3, 0, 42});
   tr.sample(0.0, store_at(0.0, {0, 1, 2, 3, 4}));
   tr.sample(0.5, store_at(0.5, {4, 3, 2, 1, 0}));  // reordered (as sort_by_cell would)
