@@ -13,7 +13,9 @@
 #include <fmt/format.h>
 
 #include "solver/fluid/reattachment.hpp"
+#include "solver/io/collision_statistics_writer.hpp"
 #include "solver/io/output_writer.hpp"
+#include "solver/io/trajectory_recorder.hpp"
 #include "solver/io/progress.hpp"
 #include "solver/particles/free_flight.hpp"
 
@@ -39,9 +41,57 @@ struct CollidingDrift {
 /// Drift without particle-particle collisions: straight lines and wall bounces.
 struct FreeDrift {
   const Domain& domain;
-  DriftCounts operator()(ParticleStore& s, double /*t*/, double dt) const {
-    return {0, free_flight(s, domain, dt).wall_collisions, 0, 0, 0.0};
+  CollisionRecorder* recorder = nullptr;   ///< wall impacts recorded here (null: none)
+  DriftCounts operator()(ParticleStore& s, double t, double dt) const {
+    return {0, free_flight(s, domain, dt, recorder, t).wall_collisions, 0, 0, 0.0};
   }
+};
+
+/// The drift with the run's collision recorder attached (the engine's is set by RunRecords).
+CollidingDrift with_recorder(const CollidingDrift& d, CollisionRecorder* /*rec*/) { return d; }
+FreeDrift with_recorder(const FreeDrift& d, CollisionRecorder* rec) { return FreeDrift{d.domain, rec}; }
+
+/// What a run records besides snapshots: collision statistics (collisions.h5) and trajectories
+/// (trajectories.h5), both only when an output folder is written. Trajectories are sampled at
+/// t = 0 and after every `every`-th particle step; both files are rewritten at every snapshot, so
+/// an unfinished run leaves readable files.
+class RunRecords {
+ public:
+  RunRecords(Scene& sc, const RunOptions& opt) : every_(std::max<std::uint64_t>(1, sc.track_every)) {
+    if (!opt.output_dir || sc.particles.size() == 0) return;
+    if (sc.collision_statistics) {
+      collisions_.emplace(sc.kick.rho_p, sc.particles.size());
+      if (sc.collisions) {
+        sc.collisions->set_recorder(&*collisions_);
+        engine_ = sc.collisions.get();
+      }
+    }
+    if (!sc.tracked_ids.empty()) trajectories_.emplace(sc.tracked_ids);
+  }
+  RunRecords(const RunRecords&) = delete;
+  RunRecords& operator=(const RunRecords&) = delete;
+  ~RunRecords() {
+    if (engine_) engine_->set_recorder(nullptr);   // the recorder dies with the run
+  }
+  /// The recorder free flight must write into (null: none).
+  [[nodiscard]] CollisionRecorder* recorder() noexcept { return collisions_ ? &*collisions_ : nullptr; }
+  void start(double t, const ParticleStore& s) {
+    if (trajectories_) trajectories_->sample(t, s);
+  }
+  /// After particle step number `k` (1-based, counting every particle step of the run).
+  void after_step(std::uint64_t k, double t, const ParticleStore& s) {
+    if (trajectories_ && k % every_ == 0) trajectories_->sample(t, s);
+  }
+  void write(const std::filesystem::path& dir, const ParticleStore& s) const {
+    if (collisions_) write_collision_statistics(dir / "collisions.h5", *collisions_, s);
+    if (trajectories_) trajectories_->write(dir / "trajectories.h5");
+  }
+
+ private:
+  std::uint64_t every_;
+  std::optional<CollisionRecorder> collisions_;
+  std::optional<TrajectoryRecorder> trajectories_;
+  CollisionEngine* engine_ = nullptr;
 };
 
 /// When snapshots are due: snapshot k at t = k * output_interval (0 = none between the first and
@@ -76,7 +126,7 @@ class Phase {
 };
 
 template <class Drag, class Integrator, class Drift>
-RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift,
+RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift_in,
                      const RunOptions& opt) {
   ParticleStore& p = sc.particles;
   const RunParams& run = sc.run;
@@ -89,16 +139,20 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
 
   std::optional<OutputWriter> out;
   if (opt.output_dir) out.emplace(*opt.output_dir);
+  RunRecords records(sc, opt);
+  const Drift drift = with_recorder(drift_in, records.recorder());
   const auto write = [&](double t, std::uint64_t step) {
     if (!out) return;
     Phase timer(sum.wall_output);
     out->snapshot(p, t, step);
+    records.write(out->dir(), p);
   };
   ProgressLine progress(opt.progress, opt.progress_interval_s);
 
   SnapshotSchedule schedule(run.output_interval, run.dt);
   double t = 0.0;
   bool last_written = true;
+  records.start(t, p);
   write(t, 0);
 
   for (std::uint64_t step = 1; step <= steps; ++step) {
@@ -127,6 +181,7 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     }
     t = t_next;
     sum.steps = step;
+    records.after_step(step, t, p);
 
     last_written = schedule.due(t);
     if (last_written) write(t, step);
@@ -243,7 +298,7 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
 ///   correct   the particles' share of the implicit drag term; fluid at the particles again (t^{n+1})
 /// (coupler.hpp gives the equations and why this order conserves the momentum exchanged).
 template <class Drag, class Integrator, class Drift>
-RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift,
+RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift_in,
                              const RunOptions& opt) {
   ParticleStore& p = sc.particles;
   fluid::FluidSolver& fs = *sc.fluid_solver;
@@ -271,10 +326,13 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
 
   std::optional<OutputWriter> out;
   if (opt.output_dir) out.emplace(*opt.output_dir, &fs);
+  RunRecords records(sc, opt);
+  const Drift drift = with_recorder(drift_in, records.recorder());
   const auto write = [&](double t, std::uint64_t step) {
     if (!out) return;
     Phase timer(sum.wall_output);
     out->snapshot(SnapshotContent{&p, &fs}, t, step);
+    records.write(out->dir(), p);
   };
   ProgressLine progress(opt.progress, opt.progress_interval_s);
   SnapshotSchedule schedule(run.output_interval, run.dt);
@@ -299,6 +357,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     note_exchange(cp.initialise(fs, p), 0);
   }
   bool last_written = true;
+  records.start(t, p);
   write(t, 0);
   fluid::StepReport rep;
   const double h = run.dt / sub;
@@ -330,6 +389,8 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
         kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
         cp.accumulate();
       }
+      // The last particle step of a fluid step is sampled after the implicit-drag correction.
+      if (k + 1 < sub) records.after_step((step - 1) * sub + k + 1, t + (k + 1) * h, p);
     }
     coupling::ExchangeStats ex;
     {
@@ -357,6 +418,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
 
     t = std::min(run.t_end, static_cast<double>(step) * run.dt);
     sum.steps = step;
+    records.after_step(step * static_cast<std::uint64_t>(sub), t, p);
     fsum.outer_iterations += static_cast<std::uint64_t>(rep.outer_iterations);
     fsum.momentum_iterations += static_cast<std::uint64_t>(rep.momentum_iterations);
     fsum.pressure_iterations += static_cast<std::uint64_t>(rep.pressure_iterations);
