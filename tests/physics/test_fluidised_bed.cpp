@@ -321,8 +321,8 @@ TEST_CASE("fluidised bed: a periodic homogeneous suspension expands as Di Felice
     // (2) Against Richardson-Zaki (Rowe's n = 3.18 at Re_t = 22.5). Two independent fits: Di
     // Felice's chi falls with the local Reynolds number (chi = 3.45 at the Re = 1.3 of the
     // eps = 0.45 bed, 3.1 near Re_t), while RZ's n is fixed by Re_t; the kernel's own equilibrium
-    // (above) lies 28 % below RZ at eps = 0.45, 19 % at 0.5, 6 % at 0.6 and within 3 % for eps >= 0.7
-    // (printed by the last test case). That gap is a property of the two correlations, not of the
+    // (above) lies 28 % below RZ at eps = 0.45, 19 % at 0.5, 6 % at 0.6 and within 3 % from 0.65 up
+    // (printed by the clear-fluid case below). That gap is a property of the two correlations, not of the
     // solver; the bound is the gap plus a margin of a few per cent, so that the check still fails
     // if the simulated bed leaves the band between the two laws.
     CHECK(std::abs(r.bed.u_sim / r.u_rz - 1.0) < rz_tolerance(eps));
@@ -333,14 +333,14 @@ TEST_CASE("fluidised bed: the clear-fluid buoyancy convention shifts Di Felice's
   // The same kernel with the particles' buoyancy g (1 - rho_f/rho_p) (a lone grain's convention)
   // instead of the suspension's pressure-gradient force: the drag must carry 1/eps times more, so
   // the bed expands more. The coupled run reproduces that equilibrium as tightly as the mixture one
-  // (same argument, 1 %), and the analytic laws show which convention Di Felice's chi belongs to:
+  // (same argument, 1e-3; measured 1.6e-5), and the analytic laws show which convention Di Felice's chi belongs to:
   // the mixture one is closer to Richardson-Zaki at every eps (errors -28 % against +58 % at
   // eps = 0.45, a factor 3 or more from eps = 0.5 up); the check asks for a factor 1.5.
   BedSpec spec;
   spec.eps = 0.6;
   spec.buoyancy = fz::Buoyancy::fluid;
   const Row r = measure(spec);
-  CHECK(r.bed.u_sim == doctest::Approx(r.u_df).epsilon(0.01));
+  CHECK(r.bed.u_sim == doctest::Approx(r.u_df).epsilon(1e-3));
   CHECK(r.bed.alpha_max - r.bed.alpha_min < 3.0 * r.bed.spread_start);
   const fz::Material mat;
   for (double eps : {0.45, 0.5, 0.6, 0.7, 0.8, 0.9}) {
