@@ -58,6 +58,7 @@ std::size_t proc_status_bytes(const std::string& key) {
 /// The seed case without particles: its fluid alone.
 CaseParams fluid_only(CaseParams p) {
   p.particles.init.clear();
+  p.particles.collisions.reset();
   p.coupling.reset();
   p.trajectories = {};
   return p;
@@ -77,6 +78,7 @@ struct Result {
   std::size_t store_bytes = 0, engine_est = 0, coupler_bytes = 0, fluid_est = 0;
   std::size_t rss_build = 0, rss_step = 0;   // VmRSS growth after build_scene, after the first step
   double ms_per_step = 0, ms_min = 0, ms_max = 0;
+  double outer_per_step = 0;   // SIMPLEC outer iterations per step (solved fluid only)
   bool engine = false, omega = false, fluid_at_p = false;
 };
 
@@ -125,6 +127,8 @@ Result measure(const SceneSpec& spec, const fs::path& src, int repeats) {
   for (double& ti : t) {
     const RunSummary s = run_scene(sc, RunOptions{});
     ti = s.wall_total / static_cast<double>(std::max<std::uint64_t>(1, s.steps));
+    if (s.fluid)
+      r.outer_per_step = static_cast<double>(s.fluid->outer_iterations) / static_cast<double>(std::max<std::uint64_t>(1, s.steps));
   }
   std::sort(t.begin(), t.end());
   r.ms_per_step = 1e3 * t[t.size() / 2];
@@ -219,14 +223,14 @@ int main(int argc, char** argv) {
 
   const auto per = [](std::size_t b, std::size_t n) { return n ? static_cast<double>(b) / static_cast<double>(n) : 0.0; };
   std::printf("\n| scene | particles | cells | store B/particle | engine est. B/particle | coupler B/particle | fluid est. "
-              "B/cell | RSS after build | RSS after 1st step | ms/step (min-max) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+              "B/cell | RSS after build | RSS after 1st step | ms/step (min-max) | outer it/step |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Result& r : res)
-    std::printf("| %s | %zu | %d | %.0f | %.0f | %.0f | %.0f | %.2f MiB | %.2f MiB | %.3g (%.3g-%.3g) |\n", r.name,
+    std::printf("| %s | %zu | %d | %.0f | %.0f | %.0f | %.0f | %.2f MiB | %.2f MiB | %.3g (%.3g-%.3g) | %.1f |\n", r.name,
                 r.particles, r.cells, per(r.store_bytes, r.particles), per(r.engine_est, r.particles),
                 per(r.coupler_bytes, r.particles), per(r.fluid_est, static_cast<std::size_t>(r.cells)),
                 static_cast<double>(r.rss_build) / (1 << 20), static_cast<double>(r.rss_step) / (1 << 20),
-                r.ms_per_step, r.ms_min, r.ms_max);
+                r.ms_per_step, r.ms_min, r.ms_max, r.outer_per_step);
 
   // Measured per cell and per particle: the fluid-only scene's RSS per cell; a coupled scene's RSS
   // beyond the fluid-only one, per particle.
