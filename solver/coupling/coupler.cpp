@@ -91,10 +91,13 @@ void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
   for (int d = dim_; d < 3; ++d) s.u_f[d].assign(s.size(), 0.0);
   transfer_.interpolate(f.alpha, s.alpha_f);
   if (buoyancy_) {
+    // -grad p of the whole pressure: the solved (periodic part of the) pressure and, along
+    // periodic axes, the mean gradient -drive_force that the fluid feels as a body force.
     const std::array<fluid::CellArray, 3>& gp = fs.pressure_gradient();
     for (int d = 0; d < dim_; ++d) {
       transfer_.interpolate(gp[d], accel_[d]);
-      for (double& a : accel_[d]) a = -a / rho_p_;
+      const double drive = fs.drive_force()[d];
+      for (double& a : accel_[d]) a = (drive - a) / rho_p_;
     }
   }
 }

@@ -1,7 +1,8 @@
 // Coupler: the exchange between the particles and a solved fluid (PHYSICS.md eqs. 1-3, issue 4).
 //
 // Per fluid step of length dt (the stepper runs `substeps` particle steps inside it):
-//   gather   u_f, alpha_f (and -grad p / rho_p when buoyancy is on) interpolated to the particle
+//   gather   u_f, alpha_f (and -grad p / rho_p when buoyancy is on, with the mean gradient
+//            -drive_force of periodic axes included) interpolated to the particle
 //            centres with the tent-kernel weights of coupling::Transfer, from the fluid at t^n;
 //   kicks    the particles' drag impulses J_i and relaxation exponents lambda_i = beta h / m are
 //            accumulated over the step (one_way: nothing is accumulated or allocated);
@@ -25,7 +26,11 @@
 // weights that sum to 1 per particle, gives exactly opposite totals whatever kappa is: the
 // momentum exchanged is the same on both sides to round-off (ExchangeStats holds both sides).
 // The pressure-gradient force is not deposited: the fluid's -alpha_f grad p term already carries
-// its reaction (the usual "set II" form of the volume-averaged equations).
+// its reaction (the usual "set II" form of the volume-averaged equations). That pairing is exact
+// only in the limit: the fluid sees the pressure of t^{n+1} at the cell centres, the particles the
+// gradient of t^n at their positions, so with buoyancy on the total momentum drifts at O(dt) once
+// alpha_f is uneven (measured 1e-3 of the particles' momentum over 0.5 s at dt = 1 ms in a
+// heterogeneous suspension: docs/validation.md).
 // Units: SI.
 #pragma once
 

@@ -37,11 +37,9 @@
 //      about one more power of 1/eps, far from Richardson-Zaki (fluidisation.hpp explains why Di
 //      Felice's chi belongs to the mixture convention).
 //
-// Solver gap worked around here (reported in docs/validation.md): with a periodic drive force the
-// coupler's pressure-gradient force uses the gradient of the periodic pressure only
-// (FluidSolver::pressure_gradient), not the mean gradient -drive_force that the fluid feels, so the
-// particles would miss the buoyancy of the drive. The test adds it to the particles' body
-// acceleration (Scene::kick.accel += drive / rho_p), which is what the coupler should do.
+// The particles' pressure-gradient force includes the mean gradient -drive_force along periodic
+// axes (Coupler::gather); before that was so, this test had to add drive / rho_p by hand (the gap
+// is described in docs/validation.md).
 // Units: SI.
 #include <doctest/doctest.h>
 
@@ -195,12 +193,7 @@ Bed run_bed(const BedSpec& spec) {
 
   Scene sc = build_scene(p);
   REQUIRE(sc.coupled());
-  if (spec.buoyancy == fz::Buoyancy::mixture) {
-    // The mean pressure gradient -drive that the coupler's -grad p / rho_p leaves out.
-    sc.kick.accel = sc.kick.accel + Vec3d{0.0, drive / mat.rho_p, 0.0};
-  } else {
-    sc.kick.accel = sc.kick.accel * (1.0 - mat.rho_f / mat.rho_p);
-  }
+  if (spec.buoyancy != fz::Buoyancy::mixture) sc.kick.accel = sc.kick.accel * (1.0 - mat.rho_f / mat.rho_p);
 
   // The alpha_f of the initial lattice (run_scene does the same initialisation again).
   sc.coupler->initialise(*sc.fluid_solver, sc.particles);
