@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
@@ -49,8 +50,15 @@ inline bool all_finite(const ParticleStore& s) {
 }
 
 /// Whether every centre is at least a radius (less `tol` metres) inside each wall of the domain
-/// (periodic axes: inside [lo, hi)); planar scenes ignore z walls.
-inline bool all_inside(const ParticleStore& s, const Domain& dom, double tol = 0.0) {
+/// (periodic axes: inside [lo, hi)); planar scenes ignore z walls. The default tolerance is 8 ulps
+/// of the largest corner coordinate: a sphere resting on a wall sits at a contact position computed
+/// in floating point (measured: 1 ulp beyond lo + R).
+inline bool all_inside(const ParticleStore& s, const Domain& dom, double tol = -1.0) {
+  if (tol < 0.0) {
+    double c = 0.0;
+    for (int k = 0; k < 3; ++k) c = std::max({c, std::abs(dom.lo[k]), std::abs(dom.hi[k])});
+    tol = 8.0 * std::numeric_limits<double>::epsilon() * c;
+  }
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double r = 0.5 * s.d[i];
     for (int k = 0; k < 3; ++k) {
