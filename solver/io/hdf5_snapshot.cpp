@@ -123,6 +123,7 @@ void write_fluid(hid_t file, const fluid::FluidSolver& fs, std::vector<double>& 
     for (std::size_t c = 0; c < n; ++c) scratch[3 * c + static_cast<std::size_t>(d)] = f.u[static_cast<std::size_t>(d)][c];
   dataset(g.get(), "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, 3, scratch.data());
   dataset(g.get(), "pressure", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, 1, f.p.data());
+  dataset(g.get(), "alpha_f", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, 1, f.alpha.data());
   std::vector<std::uint8_t> mask(n);
   for (std::size_t c = 0; c < n; ++c) mask[c] = fs.topology().solid(static_cast<int>(c)) ? 0 : 1;
   dataset(g.get(), "mask", H5T_STD_U8LE, H5T_NATIVE_UINT8, n, 1, mask.data());

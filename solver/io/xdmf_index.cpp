@@ -147,6 +147,7 @@ std::string FluidXdmfIndex::text() const {
     s += "        </Geometry>\n";
     s += cell_attribute(e.h5_file, "velocity", true, "Float", 8);
     s += cell_attribute(e.h5_file, "pressure", false, "Float", 8);
+    s += cell_attribute(e.h5_file, "alpha_f", false, "Float", 8);
     s += cell_attribute(e.h5_file, "mask", false, "UChar", 1);
     if (l.turbulent)
       for (const char* name : {"k", "epsilon", "mu_t"}) s += cell_attribute(e.h5_file, name, false, "Float", 8);

@@ -114,6 +114,8 @@ TEST_CASE("hdf5 snapshot, fluid: round trip of every fluid dataset, 2D and 3D") 
     CHECK(dims_of(f, "/fluid/velocity") == std::vector<hsize_t>{n, 3});
     CHECK(dims_of(f, "/fluid/pressure") == std::vector<hsize_t>{n});
     CHECK(dims_of(f, "/fluid/mask") == std::vector<hsize_t>{n});
+    CHECK(dims_of(f, "/fluid/alpha_f") == std::vector<hsize_t>{n});
+    const auto alpha = read<double>(f, "/fluid/alpha_f", H5T_NATIVE_DOUBLE, n);
     const auto vel = read<double>(f, "/fluid/velocity", H5T_NATIVE_DOUBLE, 3 * n);
     const auto p = read<double>(f, "/fluid/pressure", H5T_NATIVE_DOUBLE, n);
     const auto mask = read<std::uint8_t>(f, "/fluid/mask", H5T_NATIVE_UINT8, n);
@@ -125,6 +127,7 @@ TEST_CASE("hdf5 snapshot, fluid: round trip of every fluid dataset, 2D and 3D") 
         CHECK(vel[3 * c + k] == want);
       }
       CHECK(p[c] == s.fields().p[c]);
+      CHECK(alpha[c] == s.fields().alpha[c]);
       CHECK(mask[c] == (s.topology().solid(static_cast<int>(c)) ? 0 : 1));
       solid += mask[c] == 0 ? 1 : 0;
     }
@@ -172,6 +175,7 @@ TEST_CASE("xdmf, fluid: CoRectMesh for uniform grids, RectMesh for stretched, z-
     CHECK(x.find("Dimensions=\"2 4 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">snapshot_000000.h5:/fluid/pressure")
           != std::string::npos);
     CHECK(x.find("NumberType=\"UChar\" Precision=\"1\" Format=\"HDF\">snapshot_000000.h5:/fluid/mask") != std::string::npos);
+    CHECK(count(x, "Name=\"alpha_f\" AttributeType=\"Scalar\" Center=\"Cell\"") == 2);
     for (const char* name : {"k", "epsilon", "mu_t"})
       CHECK(count(x, std::string("Name=\"") + name + "\" AttributeType=\"Scalar\" Center=\"Cell\"") == 2);
   }
