@@ -96,7 +96,7 @@ seed = 4
 
 }  // namespace
 
-TEST_CASE("stability: an elastic gas with mu = 0 conserves the energy; with mu = 10 it never gains any") {
+TEST_CASE("stability: an elastic gas with mu = 0 conserves the energy, with mu = 10 it never gains any") {
   for (const double mu : {0.0, 10.0}) {
     CAPTURE(mu);
     Scene s = scene_of(fill(gas_case, {{"MU", num(mu)}}));
