@@ -63,6 +63,7 @@ const char* name_of(fluid::InletProfile p) {
     case fluid::InletProfile::uniform: return "uniform";
     case fluid::InletProfile::parabolic: return "parabolic";
     case fluid::InletProfile::power_law: return "power law";
+    case fluid::InletProfile::table: return "table";
   }
   return "?";
 }
@@ -156,16 +157,6 @@ std::string describe_fluid_solver(const fluid::FluidSolver& fs, double steady_to
   return s;
 }
 
-double inlet_profile_at(const fluid::InletParams& in, double y) {
-  switch (in.profile) {
-    case fluid::InletProfile::uniform: return fluid::uniform_profile(in.u_ref);
-    case fluid::InletProfile::parabolic: return fluid::parabolic_profile(y, in.span_lo, in.span_hi, in.u_ref);
-    case fluid::InletProfile::power_law:
-      return fluid::power_law_profile(y, in.axis_pos, in.radius, in.u_ref, in.exponent);
-  }
-  return 0.0;
-}
-
 /// Sources with velocity = "inlet": each particle gets the velocity of the (first) inlet side's
 /// profile at its position, normal to that side and into the domain (the seed scene's start-up
 /// particles "with the local fluid velocity" at the inlet section).
@@ -190,7 +181,7 @@ void set_inlet_velocities(ParticleStore& s, const std::vector<InitSource>& sourc
     for (std::uint64_t id = ranges[src].first; id < ranges[src].second; ++id) {
       const auto i = static_cast<std::size_t>(id);
       Vec3d v{};
-      v[normal] = sign * inlet_profile_at(in, s.x[static_cast<std::size_t>(in.axis)][i]);
+      v[normal] = sign * fluid::inlet_speed(in, s.x[static_cast<std::size_t>(in.axis)][i]);
       s.set_velocity(i, v);
     }
   }

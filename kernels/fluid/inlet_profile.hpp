@@ -5,6 +5,8 @@
 //               the mean of the plane-channel profile is 2U/3), u = 0 outside [y_lo, y_hi]
 //   power law:  u = U (1 - r/R)^n,  r = |y - y_axis| the distance from the axis, R the radius,
 //               n = 1/7 for the turbulent pipe (seed scene, SEED_CASE.md), u = 0 for r >= R
+//   table:      u linear between the points (y_k, u_k) of a table with increasing y_k (a measured
+//               or computed profile), u = 0 outside [y_0, y_last] (those faces are walls)
 //   k   = 3/2 (I |u|)^2                (turbulence intensity I)
 //   eps = C_mu^(3/4) k^(3/2) / l       (turbulence length scale l)
 // `y` is the coordinate along the profile's tangential axis of the inlet face centre.
@@ -15,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace sluice::fluid {
 
@@ -31,6 +34,15 @@ namespace sluice::fluid {
   const double wall_distance = 1.0 - std::abs(y - y_axis) / radius;
   if (wall_distance <= 0.0) return 0.0;
   return u_axis * std::pow(wall_distance, exponent);
+}
+
+/// Tabulated profile: linear interpolation in (y[k], u[k]), k < n, y strictly increasing; 0 outside.
+[[nodiscard]] inline double table_profile(double y, const double* ys, const double* us, std::size_t n) noexcept {
+  if (n == 0 || y < ys[0] || y > ys[n - 1]) return 0.0;
+  const std::size_t k = static_cast<std::size_t>(std::upper_bound(ys, ys + n, y) - ys);
+  if (k >= n) return us[n - 1];
+  const double w = (y - ys[k - 1]) / (ys[k] - ys[k - 1]);
+  return us[k - 1] + w * (us[k] - us[k - 1]);
 }
 
 [[nodiscard]] inline double inlet_k(double speed, double intensity) noexcept {

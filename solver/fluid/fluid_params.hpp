@@ -15,7 +15,7 @@ enum class ConvectionScheme { upwind, central, quick };
 enum class TimeScheme { euler, bdf2 };   ///< implicit Euler or second-order backward differences
 enum class TurbulenceModel { laminar, k_epsilon };
 enum class BoundaryKind : unsigned char { wall, inlet, outflow, symmetry, periodic };
-enum class InletProfile { uniform, parabolic, power_law };
+enum class InletProfile { uniform, parabolic, power_law, table };
 
 /// One axis of the grid: `n` cells on [lo, hi], widths growing geometrically by `growth` from
 /// cell to cell (1 = uniform); `two_sided` clusters symmetrically towards both ends instead.
@@ -37,6 +37,8 @@ struct InletParams {
   double axis_pos = 0.0;         ///< power law: position of the pipe axis along `axis` [m]
   double radius = 1.0;           ///< power law: pipe radius R [m]
   double exponent = 1.0 / 7.0;   ///< power law exponent [-]
+  std::vector<double> table_pos; ///< table: positions along `axis`, strictly increasing [m]
+  std::vector<double> table_u;   ///< table: velocities at those positions, >= 0 [m/s]
   double intensity = 0.05;       ///< turbulence intensity I for inlet k [-]
   double length_scale = 0.01;    ///< turbulence length scale l for inlet epsilon [m]
 };

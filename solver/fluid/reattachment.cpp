@@ -4,22 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "kernels/fluid/inlet_profile.hpp"
 
 namespace sluice::fluid {
-
-namespace {
-
-double profile_at(const InletParams& in, double y) {
-  switch (in.profile) {
-    case InletProfile::uniform: return uniform_profile(in.u_ref);
-    case InletProfile::parabolic: return parabolic_profile(y, in.span_lo, in.span_hi, in.u_ref);
-    case InletProfile::power_law: return power_law_profile(y, in.axis_pos, in.radius, in.u_ref, in.exponent);
-  }
-  return 0.0;
-}
-
-}  // namespace
 
 std::optional<double> reattachment_length(const FluidSolver& fs) {
   const FluidParams& p = fs.params();
@@ -36,7 +22,7 @@ std::optional<double> reattachment_length(const FluidSolver& fs) {
       const bool lo = wside % 2 == 0;
       const int jw = lo ? 0 : g.n(t) - 1;           // first cell row along the wall
       // A step: the profile is zero at the inlet face of that wall row.
-      if (profile_at(b.inlet, g.centre(t, jw)) != 0.0) continue;
+      if (inlet_speed(b.inlet, g.centre(t, jw)) != 0.0) continue;
       const int other = 3 - a - t;                  // third axis (z in 2D: one cell)
       const int n_a = g.n(a);
       const bool from_lo = side % 2 == 0;

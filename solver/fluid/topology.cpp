@@ -9,19 +9,15 @@
 
 namespace sluice::fluid {
 
-namespace {
-
-double inlet_speed(const InletParams& in, const Vec3d& x) {
-  const double y = x[in.axis];
+double inlet_speed(const InletParams& in, double y) {
   switch (in.profile) {
     case InletProfile::uniform: return uniform_profile(in.u_ref);
     case InletProfile::parabolic: return parabolic_profile(y, in.span_lo, in.span_hi, in.u_ref);
     case InletProfile::power_law: return power_law_profile(y, in.axis_pos, in.radius, in.u_ref, in.exponent);
+    case InletProfile::table: return table_profile(y, in.table_pos.data(), in.table_u.data(), in.table_pos.size());
   }
   return 0.0;
 }
-
-}  // namespace
 
 Topology::Topology(const Grid& g, const FluidParams& p) : slots_(2 * g.dim()) {
   const int nc = g.cells();
@@ -100,7 +96,7 @@ Topology::Topology(const Grid& g, const FluidParams& p) : slots_(2 * g.dim()) {
         if (bp.kind == BoundaryKind::inlet) {
           Vec3d xf = g.centre(c);
           xf[d] = g.face(d, side ? i + 1 : i);
-          const double speed = inlet_speed(bp.inlet, xf);
+          const double speed = inlet_speed(bp.inlet, xf[bp.inlet.axis]);
           if (speed == 0.0) {
             bf.kind = BoundaryKind::wall;   // outside the profile's span: the inlet pipe's wall
           } else {

@@ -12,6 +12,10 @@
 
 namespace sluice::fluid {
 
+/// Speed of an inlet's profile (into the domain, normal to the side) at coordinate y along the
+/// profile's axis (kernels/fluid/inlet_profile.hpp) [m/s].
+[[nodiscard]] double inlet_speed(const InletParams& in, double y);
+
 /// A face on the boundary of the fluid region, seen from its one fluid cell.
 struct BoundaryFace {
   int cell;              ///< fluid cell owning the face

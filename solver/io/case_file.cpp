@@ -416,7 +416,8 @@ constexpr std::pair<std::string_view, fluid::BoundaryKind> boundary_kind_names[]
 constexpr std::pair<std::string_view, fluid::InletProfile> profile_names[] = {
     {"uniform", fluid::InletProfile::uniform},
     {"parabolic", fluid::InletProfile::parabolic},
-    {"power_law", fluid::InletProfile::power_law}};
+    {"power_law", fluid::InletProfile::power_law},
+    {"table", fluid::InletProfile::table}};
 constexpr std::pair<std::string_view, fluid::Method> method_names[] = {{"cg", fluid::Method::cg},
                                                                       {"bicgstab", fluid::Method::bicgstab}};
 constexpr std::pair<std::string_view, fluid::Preconditioner> preconditioner_names[] = {
@@ -545,7 +546,8 @@ bool read_grid(Table& fluid_t, const Domain& dom, fluid::FluidParams& p) {
 void read_inlet(Table& st, int side, const Domain& dom, bool turbulent, int dim, fluid::InletParams& in) {
   const int normal = side / 2;
   if (auto pr = st.choice<fluid::InletProfile>("profile", profile_names)) in.profile = *pr;
-  if (auto v = st.required_number("u_ref", positive)) in.u_ref = *v;
+  if (in.profile == fluid::InletProfile::table) only_with(st, {"u_ref"}, "a profile other than \"table\"");
+  else if (auto v = st.required_number("u_ref", positive)) in.u_ref = *v;
   // The tangential axis the profile depends on.
   const auto read_axis = [&]() {
     const auto a = required_choice<int>(st, "axis", axis_names);
@@ -559,13 +561,55 @@ void read_inlet(Table& st, int side, const Domain& dom, bool turbulent, int dim,
     in.axis = *a;
     return true;
   };
+  if (in.profile != fluid::InletProfile::table) only_with(st, {"table"}, "profile = \"table\"");
   switch (in.profile) {
     case fluid::InletProfile::uniform:
       only_with(st, {"axis", "span_lo", "span_hi", "axis_pos", "radius", "exponent"},
-                "profile = \"parabolic\" or \"power_law\"");
+                "profile = \"parabolic\", \"power_law\" or \"table\"");
       break;
+    case fluid::InletProfile::table: {
+      only_with(st, {"span_lo", "span_hi", "axis_pos", "radius", "exponent"}, "profile = \"parabolic\" or \"power_law\"");
+      const bool axis_ok = read_axis();
+      const toml::node* tn = st.get("table");
+      if (!tn) {
+        st.missing("table", "an array of [position (m), velocity (m/s)] rows, positions increasing");
+        break;
+      }
+      const toml::array* rows = tn->as_array();
+      const auto bad = [&](const std::string& why) { st.error("table", tn, why); };
+      if (!rows || rows->size() < 2) {
+        bad("expected an array of at least two [position, velocity] rows");
+        break;
+      }
+      bool ok = true;
+      for (std::size_t r = 0; r < rows->size() && ok; ++r) {
+        const toml::array* row = (*rows)[r].as_array();
+        if (!row || row->size() != 2 || !(*row)[0].is_number() || !(*row)[1].is_number()) {
+          bad(fmt::format("row {} must be [position, velocity] (two numbers)", r + 1));
+          ok = false;
+          break;
+        }
+        const double y = (*row)[0].value<double>().value_or(0.0), u = (*row)[1].value<double>().value_or(0.0);
+        if (!std::isfinite(y) || !std::isfinite(u) || u < 0.0) {
+          bad(fmt::format("row {}: position and velocity must be finite and the velocity >= 0 (into the domain)", r + 1));
+          ok = false;
+        } else if (!in.table_pos.empty() && !(y > in.table_pos.back())) {
+          bad(fmt::format("row {}: positions must increase strictly ({} after {})", r + 1, y, in.table_pos.back()));
+          ok = false;
+        }
+        in.table_pos.push_back(y);
+        in.table_u.push_back(u);
+      }
+      if (ok && axis_ok && (in.table_pos.back() <= dom.lo[in.axis] || in.table_pos.front() >= dom.hi[in.axis]))
+        bad(fmt::format("the table spans [{}, {}], outside the side ({} in [{}, {}]): the inlet would be all wall",
+                        in.table_pos.front(), in.table_pos.back(), axis_names[in.axis].first, dom.lo[in.axis],
+                        dom.hi[in.axis]));
+      if (ok && std::all_of(in.table_u.begin(), in.table_u.end(), [](double u) { return u == 0.0; }))
+        bad("every velocity is 0: the inlet would be all wall");
+      break;
+    }
     case fluid::InletProfile::parabolic: {
-      only_with(st, {"axis_pos", "radius", "exponent"}, "profile = \"power_law\"");
+      only_with(st, {"axis_pos", "radius", "exponent", "table"}, "profile = \"power_law\"");
       const bool axis_ok = read_axis();
       const auto lo = st.required_number("span_lo", any_number);
       const auto hi = st.required_number("span_hi", any_number);
