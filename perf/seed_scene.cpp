@@ -308,12 +308,18 @@ int main(int argc, char** argv) {
   if (full) {
     omp_set_num_threads(threads.front());
     Scene sc = build_scene(base);
+    timespec a{}, b{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &a);
     const RunSummary s = run_scene(sc, RunOptions{});
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &b);
+    const double cpu = static_cast<double>(b.tv_sec - a.tv_sec) + 1e-9 * static_cast<double>(b.tv_nsec - a.tv_nsec);
     const StepCost c = per_step(s);
-    std::printf("\n# full run, %d thread(s), no output: %llu steps in %.1f s (%.1f ms/step: kick %.1f, drift %.1f, "
-                "coupling %.1f, fluid %.1f; outer it/step %.1f)\n",
-                threads.front(), static_cast<unsigned long long>(s.steps), s.wall_total, 1e3 * c.total, 1e3 * c.kick,
-                1e3 * c.drift, 1e3 * c.coupling, 1e3 * c.fluid, c.outer);
+    std::printf("\n# full run, %d thread(s), no output: %llu steps in %.1f s wall, %.1f s CPU (%.1f ms/step: kick %.1f, "
+                "drift %.1f, coupling %.1f, fluid %.1f (asm %.1f, mom %.1f, p %.1f, corr %.1f, k-eps %.1f); outer it/step "
+                "%.1f, p it/step %.0f, pp collisions %zu)\n",
+                threads.front(), static_cast<unsigned long long>(s.steps), s.wall_total, cpu, 1e3 * c.total, 1e3 * c.kick,
+                1e3 * c.drift, 1e3 * c.coupling, 1e3 * c.fluid, 1e3 * c.assembly, 1e3 * c.momentum, 1e3 * c.pressure,
+                1e3 * c.correction, 1e3 * c.turbulence, c.outer, c.p_iter, s.pp_collisions);
   }
   return 0;
 }

@@ -66,7 +66,7 @@ const std::vector<std::string> deposition_arrays{"drag_impulse",  "cell_drag_imp
 
 }  // namespace
 
-TEST_CASE("footprint: a particle-only scene has no fluid solver, coupler or fluid arrays, before and after it runs") {
+TEST_CASE("footprint: a particle-only scene has no fluid solver or coupler or fluid arrays before and after it runs") {
   Scene sc = build_scene(case_params("granular_gas"));   // collisions, frictionless, no [fluid]
   REQUIRE(sc.particles.size() > 0);
   CHECK(!sc.has_fluid);
@@ -98,7 +98,7 @@ TEST_CASE("footprint: a particle-only scene has no fluid solver, coupler or flui
   CHECK(!sc.coupled());
 }
 
-TEST_CASE("footprint: friction adds exactly the angular velocity, still no fluid arrays") {
+TEST_CASE("footprint: friction adds exactly the angular velocity and still no fluid arrays") {
   Scene sc = build_scene(case_params("settling_bed"));   // mu = 0.4 between particles and at walls
   const std::size_t n = sc.particles.size();
   REQUIRE(n > 0);
@@ -113,7 +113,7 @@ TEST_CASE("footprint: friction adds exactly the angular velocity, still no fluid
                                                                  sc.particles.omega[2].capacity()));
 }
 
-TEST_CASE("footprint: without [particles.collisions] there is no collision engine, and it stays absent") {
+TEST_CASE("footprint: without particles.collisions there is no collision engine and it stays absent") {
   CaseParams p = case_params("granular_gas");
   p.particles.collisions.reset();
   Scene sc = build_scene(p);
@@ -127,7 +127,7 @@ TEST_CASE("footprint: without [particles.collisions] there is no collision engin
   CHECK(!sc.has_collision_engine());
 }
 
-TEST_CASE("footprint: a laminar fluid holds NoTurbulence, which owns no arrays; k-epsilon holds its fields") {
+TEST_CASE("footprint: a laminar fluid holds NoTurbulence which owns no arrays and k-epsilon holds its fields") {
   static_assert(std::is_empty_v<fluid::NoTurbulence>, "the laminar model must own no fields");
   CaseParams lam = small_seed();
   lam.fluid->solver->turbulence = fluid::TurbulenceModel::laminar;
@@ -144,7 +144,7 @@ TEST_CASE("footprint: a laminar fluid holds NoTurbulence, which owns no arrays; 
   CHECK(a.memory_estimate() < b.memory_estimate());
 }
 
-TEST_CASE("footprint: one-way coupling holds only the weights, writes no impulses and leaves the fluid unloaded") {
+TEST_CASE("footprint: one-way coupling holds only the weights and writes no impulses and leaves the fluid unloaded") {
   CaseParams p = small_seed();
   p.coupling->mode = CouplingMode::one_way;
   p.particles.collisions.reset();
@@ -193,7 +193,7 @@ TEST_CASE("footprint: one-way coupling holds only the weights, writes no impulse
   CHECK(two.coupler->bytes() > t.bytes());
 }
 
-TEST_CASE("footprint: buoyancy off has no pressure-gradient array; on, it has one per particle") {
+TEST_CASE("footprint: buoyancy off has no pressure-gradient array and buoyancy on has one per particle") {
   Scene off = build_scene(small_seed());   // the seed case: buoyancy = false
   REQUIRE(off.coupled());
   CHECK(!off.coupler->buoyancy());
@@ -209,7 +209,7 @@ TEST_CASE("footprint: buoyancy off has no pressure-gradient array; on, it has on
   CHECK(on.coupler->local_accel().a[0] != nullptr);
 }
 
-TEST_CASE("footprint: a collision-free coupled scene has no engine, before and after it runs") {
+TEST_CASE("footprint: a collision-free coupled scene has no engine before and after it runs") {
   CaseParams p = small_seed();
   p.coupling->mode = CouplingMode::two_way;
   p.particles.collisions.reset();
