@@ -2,6 +2,8 @@
 #include "solver/scene.hpp"
 
 #include <cmath>
+#include <numbers>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -187,6 +189,34 @@ void set_inlet_velocities(ParticleStore& s, const std::vector<InitSource>& sourc
   }
 }
 
+/// Explicit Euler with drag is unstable for a particle step above 2 tau_p, tau_p = m / beta: the
+/// error grows by |1 - dt/tau_p| per step. beta is smallest at zero slip and alpha_f = 1 for every
+/// law offered (it grows with slip and as alpha_f falls), so dt > 2 m/beta(0) for the smallest
+/// particle is an instability for sure: refused here, with the limit, instead of a silent blow-up.
+void refuse_unstable_explicit_euler(const Scene& sc, const CaseParams& p) {
+  if (!std::holds_alternative<integrate::ExplicitEuler>(sc.integrator) || sc.particles.size() == 0) return;
+  const double dt = p.coupling ? p.run.dt / p.coupling->substeps : p.run.dt;
+  std::visit(
+      [&](const auto& law) {
+        if constexpr (!drag::is_null_v<std::decay_t<decltype(law)>>) {
+          double tau = std::numeric_limits<double>::infinity(), d_at = 0.0;
+          for (std::size_t i = 0; i < sc.particles.size(); ++i) {
+            const double d = sc.particles.d[i];
+            const double m = sc.kick.rho_p * std::numbers::pi * d * d * d / 6.0;
+            const double t = m / law.beta(0.0, 1.0, sc.fluid.rho_f, sc.fluid.mu_f, d);
+            if (t < tau) tau = t, d_at = d;
+          }
+          if (dt > 2.0 * tau)
+            throw std::invalid_argument(fmt::format(
+                "particles.integrator = \"explicit_euler\" is unstable here: the particle step {} s exceeds "
+                "2 tau_p = {:.4g} s (tau_p = m / beta at zero slip of the smallest particle, d = {} m); use "
+                "integrator = \"exponential\" (stable for any step) or a step below {:.4g} s",
+                dt, 2.0 * tau, d_at, 2.0 * tau));
+        }
+      },
+      sc.drag);
+}
+
 }  // namespace
 
 std::uint64_t Scene::step_count() const noexcept {
@@ -299,6 +329,8 @@ Scene build_scene(const CaseParams& p) {
   }
   sc.collision_statistics = p.collision_statistics;
   if (sc.fluid_solver) set_inlet_velocities(sc.particles, p.particles.init, ranges, sc.fluid_solver->params());
+
+  refuse_unstable_explicit_euler(sc, p);
 
   if (p.particles.collisions) {
     CollisionParams cp;

@@ -47,6 +47,33 @@ struct FreeDrift {
   }
 };
 
+/// Throws std::runtime_error naming the step, the time and the first particle (by id) whose
+/// velocity is not finite: a diverging integrator (explicit Euler beyond dt = 2 tau_p, which
+/// build_scene refuses when it can tell) must stop the run with a message, not feed NaN to the
+/// collision engine or the fluid. One read of the velocities per check.
+void check_finite(const ParticleStore& p, std::uint64_t step, double t) {
+  const std::size_t n = p.size();
+  std::size_t first = n;
+#pragma omp parallel for schedule(static) reduction(min : first) if (n > omp_threshold)
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(p.u[0][i]) || !std::isfinite(p.u[1][i]) || !std::isfinite(p.u[2][i])) first = std::min(first, i);
+  if (first == n) return;
+  throw std::runtime_error(fmt::format(
+      "step {} (t = {:.6g} s): particle id {} has a non-finite velocity [{}, {}, {}] m/s: the particle update "
+      "diverged (particles.integrator = \"explicit_euler\" needs dt < 2 tau_p; \"exponential\" is stable for any dt)",
+      step, t, p.id[first], p.u[0][first], p.u[1][first], p.u[2][first]));
+}
+
+/// Runs a drift, adding the step and time to an engine error (the event cap).
+template <class Drift>
+DriftCounts drift_at(const Drift& drift, ParticleStore& p, double t, double h, std::uint64_t step) {
+  try {
+    return drift(p, t, h);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(fmt::format("step {} (t = {:.6g} s): {}", step, t, e.what()));
+  }
+}
+
 /// The drift with the run's collision recorder attached (the engine's is set by RunRecords).
 CollidingDrift with_recorder(const CollidingDrift& d, CollisionRecorder* /*rec*/) { return d; }
 FreeDrift with_recorder(const FreeDrift& d, CollisionRecorder* rec) { return FreeDrift{d.domain, rec}; }
@@ -163,11 +190,12 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
       // 1. Kick: half a step of drag and gravity (+ buoyancy), velocities only.
       Phase timer(sum.wall_kick);
       kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h);
+      check_finite(p, step, t);
     }
     {
       // 2. Drift: straight-line flight over the whole step, every collision at its exact time.
       Phase timer(sum.wall_drift);
-      const DriftCounts c = drift(p, t, h);
+      const DriftCounts c = drift_at(drift, p, t, h, step);
       sum.pp_collisions += c.pp;
       sum.wall_collisions += c.wall;
       sum.tc_elastic += c.tc_elastic;
@@ -187,6 +215,7 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     if (last_written) write(t, step);
     progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, std::nullopt});
   }
+  check_finite(p, sum.steps, t);
   if (!last_written) write(t, steps);
 
   sum.t_end = t;
@@ -368,10 +397,11 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
         Phase timer(sum.wall_kick);
         kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
         cp.accumulate();
+        check_finite(p, step, t + k * h);
       }
       {
         Phase timer(sum.wall_drift);
-        const DriftCounts c = drift(p, t + k * h, h);
+        const DriftCounts c = drift_at(drift, p, t + k * h, h, step);
         cp.moved();
         sum.pp_collisions += c.pp;
         sum.wall_collisions += c.wall;
@@ -431,6 +461,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, fluid_progress(fs, rep)},
                     step == steps);
   }
+  check_finite(p, sum.steps, t);
   if (!last_written) write(t, sum.steps);
 
   fsum.momentum_residual = rep.momentum_residual;

@@ -725,8 +725,8 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       }
       if (overflow)
         throw std::runtime_error("CollisionEngine: more than " + std::to_string(cap) +
-                                 " events in one drift (inelastic collapse? set CollisionParams::tc > 0, "
-                                 "or raise max_events_per_step)");
+                                 " events in one drift (inelastic collapse? switch the TC model on with "
+                                 "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
       prof_.local_restarts += clock.lap();
       if (global) {  // the raised bounds do not fit the list: rebuild it at t_k and redo everything
         ++st.restarts;
@@ -784,8 +784,8 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
     }
     if (events > cap)
       throw std::runtime_error("CollisionEngine: more than " + std::to_string(cap) +
-                               " events in one drift (inelastic collapse? set CollisionParams::tc > 0, "
-                               "or raise max_events_per_step)");
+                               " events in one drift (inelastic collapse? switch the TC model on with "
+                               "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
     ++st.rounds;
     // Synchronise everybody at t1 (wrap periodic axes), then bounds and list check for k + 1.
 #pragma omp parallel for schedule(static) if (par_)

@@ -134,11 +134,9 @@ TEST_CASE("stability: without the TC model an inelastic bed hits the event cap w
   }
 }
 
-// The cap error names C++ ("CollisionParams::tc") rather than the case keys a user sets
-// (particles.collisions.tc, particles.collisions.max_events_per_step), and not the step or time.
-// Enable when the message names the keys.
-TEST_CASE("stability: the event-cap error names the case keys particles.collisions.tc and max_events_per_step" *
-          doctest::skip()) {
+// The cap error names the case keys a user sets (particles.collisions.tc,
+// particles.collisions.max_events_per_step) and the step and time (the stepper adds them).
+TEST_CASE("stability: the event-cap error names the case keys particles.collisions.tc and max_events_per_step") {
   std::string text = fill(bed_case, {{"T_END", "0.1"}, {"E", "0.0"}, {"TC", "0.0"}});
   text.replace(text.find("tc = 0.0"), 8, "tc = 0.0\nmax_events_per_step = 20000");
   Scene s = scene_of(text);
@@ -149,6 +147,7 @@ TEST_CASE("stability: the event-cap error names the case keys particles.collisio
     const std::string what = ex.what();
     CHECK(what.find("particles.collisions.tc") != std::string::npos);
     CHECK(what.find("particles.collisions.max_events_per_step") != std::string::npos);
+    CHECK(what.find("step ") == 0);
   }
 }
 

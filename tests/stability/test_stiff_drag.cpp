@@ -18,6 +18,8 @@
 // solved uniform stream (two-way coupling, semi-implicit and explicit drag reaction).
 #include <doctest/doctest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -147,12 +149,10 @@ TEST_CASE("stability: stiff drag with collisions, 10 um grains settle into a bed
   }
 }
 
-// Explicit Euler beyond its stability limit dt < 2 tau_p. Today the run goes on silently with
-// non-finite particle state: the parser accepts any dt with "explicit_euler" and nothing checks the
-// state. What this test asserts is what the solver should do: refuse the case (or stop the run) with
-// a message naming the limit. Enable when fixed.
-TEST_CASE("stability: explicit Euler at dt/tau_p = 1e3 is refused with a message naming dt < 2 tau_p" *
-          doctest::skip()) {
+// Explicit Euler beyond its stability limit dt < 2 tau_p: build_scene refuses the case with the
+// limit (before the fix the run blew up silently: 53 m/s grains in a closed box where v_t = 9e-5
+// m/s, NaN in a periodic one).
+TEST_CASE("stability: explicit Euler at dt/tau_p = 1e3 is refused with a message naming dt < 2 tau_p") {
   const std::string text = quiescent(1e3, 200, "stokes", "explicit_euler");
   bool refused = false;
   std::string message;
@@ -165,50 +165,27 @@ TEST_CASE("stability: explicit Euler at dt/tau_p = 1e3 is refused with a message
   }
   CHECK(refused);
   CHECK(message.find("tau_p") != std::string::npos);
+  CHECK(message.find("particles.integrator") != std::string::npos);
 }
 
-TEST_CASE("stability: explicit Euler beyond dt = 2 tau_p, what happens today (documents the silent blow-up)") {
-  // Records the present behaviour so that a change is noticed (replace this test by the skipped one
-  // above when the solver learns to refuse the case). The velocity relative to the terminal one is
-  // multiplied by (1 - h)^2 = 2.5e5 per step at dt/tau_p = 1e3 (h = dt / (2 tau_p)).
-  //  * In a closed box (walls, e_w = 0.5) the state stays finite: free flight bounces a fast grain
-  //    off the walls up to 10^6 times per step, each bounce halving its speed, which caps the
-  //    growth. The run ends normally with grains flying at tens of m/s where v_t = 9e-5 m/s
-  //    (measured: 53 m/s): a finite, wrong answer, nothing reported.
-  //  * In a periodic box (nothing dissipates) the velocity overflows to inf and the state turns NaN
-  //    (inf - inf) within the 200 steps; run_scene returns normally.
-  for (const bool periodic : {false, true}) {
-    CAPTURE(periodic);
-    std::string text = quiescent(1e3, 200, "stokes", "explicit_euler", "", 20);
-    if (periodic) text.replace(text.find("[domain]\n"), 9, "[domain]\nperiodic = [true, true, true]\n");
-    Scene s = scene_of(text);
-    bool threw = false;
-    std::string what;
-    try {
-      (void)run_scene(s, RunOptions{});
-    } catch (const std::exception& e) {
-      threw = true;
-      what = e.what();
-    }
-    const bool finite = all_finite(s.particles);
-    const double vmax = finite ? max_speed(s.particles) : 0.0;
-    MESSAGE(std::string(periodic ? "periodic" : "walls") << ": threw " << threw << " (" << what << "), finite state at the end "
-                                              << finite << ", max speed " << vmax << " m/s (v_t " << v_stokes << ")");
-    // Either a clear error, or (today) a state that is visibly wrong: non-finite, or grains
-    // faster than 1e3 v_t. Never a plausible-looking answer.
-    CHECK((threw || !finite || vmax > 1e3 * v_stokes));
-  }
-}
-
-// With collisions on, the same blow-up in a periodic box does not end: CollisionEngine::drift,
-// handed non-finite velocities and positions, never returns (observed: still inside an OpenMP
-// region of drift() after 120 s). A drift given a non-finite state should throw (naming the
-// particle id and the step) instead. Enable when fixed.
-TEST_CASE("stability: the collision engine refuses a non-finite state instead of hanging" * doctest::skip()) {
-  std::string text = quiescent(1e3, 200, "stokes", "explicit_euler", "[particles.collisions]\ne = 0.5", 20);
+// A non-finite particle state (here injected by hand: the integrators that could produce one are
+// refused above) stops the run with the step, the time and the particle's id before it reaches the
+// collision engine, which used to hang on NaN positions.
+TEST_CASE("stability: a non-finite particle state stops the run with the particle's id instead of hanging") {
+  std::string text = quiescent(1.0, 20, "stokes", "exponential", "[particles.collisions]\ne = 0.5", 20);
   text.replace(text.find("[domain]\n"), 9, "[domain]\nperiodic = [true, true, true]\n");
   Scene s = scene_of(text);
-  CHECK_THROWS(run_scene(s, RunOptions{}));
+  REQUIRE(s.particles.size() > 3);
+  s.particles.u[0][3] = std::numeric_limits<double>::quiet_NaN();
+  std::string what;
+  try {
+    (void)run_scene(s, RunOptions{});
+  } catch (const std::runtime_error& e) {
+    what = e.what();
+  }
+  CHECK(what.find("step 1 ") != std::string::npos);
+  CHECK(what.find("particle id " + std::to_string(s.particles.id[3])) != std::string::npos);
+  CHECK(what.find("non-finite") != std::string::npos);
 }
 
 TEST_CASE("stability: explicit Euler inside its limit (dt = 1.9 tau_p) converges to the terminal slip") {
