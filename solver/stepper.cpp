@@ -238,6 +238,38 @@ FluidProgress fluid_progress(const fluid::FluidSolver& fs, const fluid::StepRepo
   return f;
 }
 
+/// The fluid part of a run summary: grid facts at the start, step totals, last-step residuals
+/// and phase times at the end (shared by the fluid-only and the coupled loop).
+FluidRunSummary start_fluid_summary(const fluid::FluidSolver& fs) {
+  FluidRunSummary f;
+  f.dim = fs.grid().dim();
+  f.n = {fs.grid().n(0), fs.grid().n(1), fs.grid().n(2)};
+  f.fluid_cells = fs.topology().fluid_cells();
+  return f;
+}
+
+void add_fluid_step(FluidRunSummary& f, const fluid::StepReport& rep) {
+  f.outer_iterations += static_cast<std::uint64_t>(rep.outer_iterations);
+  f.momentum_iterations += static_cast<std::uint64_t>(rep.momentum_iterations);
+  f.pressure_iterations += static_cast<std::uint64_t>(rep.pressure_iterations);
+  f.turbulence_iterations += static_cast<std::uint64_t>(rep.turbulence_iterations);
+  f.linear_solves_converged = f.linear_solves_converged && rep.linear_solves_converged;
+  if (!rep.converged) ++f.unconverged_steps;
+}
+
+void finish_fluid_summary(FluidRunSummary& f, const fluid::FluidSolver& fs, const fluid::StepReport& rep) {
+  f.momentum_residual = rep.momentum_residual;
+  f.continuity_residual = rep.continuity_residual;
+  f.mass_imbalance = rep.mass_imbalance;
+  if (std::holds_alternative<fluid::KEpsilon>(fs.turbulence())) f.turbulence_residual = rep.turbulence_residual;
+  const fluid::PhaseTimes& pt = fs.phase_times();
+  f.wall_assembly = pt.assembly;
+  f.wall_momentum = pt.momentum_solve;
+  f.wall_pressure = pt.pressure_solve;
+  f.wall_correction = pt.correction;
+  f.wall_turbulence = pt.turbulence;
+}
+
 /// The time loop of a scene with a solved fluid and no particles: one fluid step (SIMPLEC outer
 /// iterations to the new time level) per time step. A steady fluid marches in pseudo time and
 /// stops early once the residuals of a step fall below the scene's steady tolerance.
@@ -249,10 +281,7 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
   sum.case_name = sc.name;
   sum.dt = run.dt;
   sum.threads = omp_get_max_threads();
-  FluidRunSummary fsum;
-  fsum.dim = fs.grid().dim();
-  fsum.n = {fs.grid().n(0), fs.grid().n(1), fs.grid().n(2)};
-  fsum.fluid_cells = fs.topology().fluid_cells();
+  FluidRunSummary fsum = start_fluid_summary(fs);
   fsum.steady = steady;
   fsum.steady_tol = sc.steady_tol;
   const std::uint64_t steps = sc.step_count();
@@ -283,12 +312,7 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
     // The parser made t_end a whole number of steps: the fluid's fixed dt lands on it.
     t = std::min(run.t_end, static_cast<double>(step) * run.dt);
     sum.steps = step;
-    fsum.outer_iterations += static_cast<std::uint64_t>(rep.outer_iterations);
-    fsum.momentum_iterations += static_cast<std::uint64_t>(rep.momentum_iterations);
-    fsum.pressure_iterations += static_cast<std::uint64_t>(rep.pressure_iterations);
-    fsum.turbulence_iterations += static_cast<std::uint64_t>(rep.turbulence_iterations);
-    fsum.linear_solves_converged = fsum.linear_solves_converged && rep.linear_solves_converged;
-    if (!rep.converged) ++fsum.unconverged_steps;
+    add_fluid_step(fsum, rep);
 
     last_written = schedule.due(t);
     if (last_written) write(t, step);
@@ -301,16 +325,7 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
   }
   if (!last_written) write(t, sum.steps);
 
-  fsum.momentum_residual = rep.momentum_residual;
-  fsum.continuity_residual = rep.continuity_residual;
-  fsum.mass_imbalance = rep.mass_imbalance;
-  if (std::holds_alternative<fluid::KEpsilon>(fs.turbulence())) fsum.turbulence_residual = rep.turbulence_residual;
-  const fluid::PhaseTimes& pt = fs.phase_times();
-  fsum.wall_assembly = pt.assembly;
-  fsum.wall_momentum = pt.momentum_solve;
-  fsum.wall_pressure = pt.pressure_solve;
-  fsum.wall_correction = pt.correction;
-  fsum.wall_turbulence = pt.turbulence;
+  finish_fluid_summary(fsum, fs, rep);
   sum.fluid = fsum;
   sum.t_end = t;
   sum.snapshots = out ? out->snapshots() : 0;
@@ -340,10 +355,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
   sum.dt = run.dt;
   sum.substeps = sub;
   sum.threads = omp_get_max_threads();
-  FluidRunSummary fsum;
-  fsum.dim = fs.grid().dim();
-  fsum.n = {fs.grid().n(0), fs.grid().n(1), fs.grid().n(2)};
-  fsum.fluid_cells = fs.topology().fluid_cells();
+  FluidRunSummary fsum = start_fluid_summary(fs);
   CouplingRunSummary csum;
   const CouplingMode mode = cp.params().mode;
   csum.mode = mode == CouplingMode::one_way ? "one_way" : mode == CouplingMode::two_way ? "two_way" : "four_way";
@@ -449,12 +461,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     t = std::min(run.t_end, static_cast<double>(step) * run.dt);
     sum.steps = step;
     records.after_step(step * static_cast<std::uint64_t>(sub), t, p);
-    fsum.outer_iterations += static_cast<std::uint64_t>(rep.outer_iterations);
-    fsum.momentum_iterations += static_cast<std::uint64_t>(rep.momentum_iterations);
-    fsum.pressure_iterations += static_cast<std::uint64_t>(rep.pressure_iterations);
-    fsum.turbulence_iterations += static_cast<std::uint64_t>(rep.turbulence_iterations);
-    fsum.linear_solves_converged = fsum.linear_solves_converged && rep.linear_solves_converged;
-    if (!rep.converged) ++fsum.unconverged_steps;
+    add_fluid_step(fsum, rep);
 
     last_written = schedule.due(t);
     if (last_written) write(t, step);
@@ -464,16 +471,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
   check_finite(p, sum.steps, t);
   if (!last_written) write(t, sum.steps);
 
-  fsum.momentum_residual = rep.momentum_residual;
-  fsum.continuity_residual = rep.continuity_residual;
-  fsum.mass_imbalance = rep.mass_imbalance;
-  if (std::holds_alternative<fluid::KEpsilon>(fs.turbulence())) fsum.turbulence_residual = rep.turbulence_residual;
-  const fluid::PhaseTimes& pt = fs.phase_times();
-  fsum.wall_assembly = pt.assembly;
-  fsum.wall_momentum = pt.momentum_solve;
-  fsum.wall_pressure = pt.pressure_solve;
-  fsum.wall_correction = pt.correction;
-  fsum.wall_turbulence = pt.turbulence;
+  finish_fluid_summary(fsum, fs, rep);
   csum.reattachment_length = fluid::reattachment_length(fs);
   sum.fluid = fsum;
   sum.coupling = csum;
