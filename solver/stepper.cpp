@@ -64,6 +64,14 @@ void check_finite(const ParticleStore& p, std::uint64_t step, double t) {
       step, t, p.id[first], p.u[0][first], p.u[1][first], p.u[2][first]));
 }
 
+void add_drift(RunSummary& sum, const DriftCounts& c) {
+  sum.pp_collisions += c.pp;
+  sum.wall_collisions += c.wall;
+  sum.tc_elastic += c.tc_elastic;
+  sum.restarts += c.restarts;
+  sum.max_overlap = std::max(sum.max_overlap, c.max_overlap);
+}
+
 /// Runs a drift, adding the step and time to an engine error (the event cap).
 template <class Drift>
 DriftCounts drift_at(const Drift& drift, ParticleStore& p, double t, double h, std::uint64_t step) {
@@ -195,12 +203,7 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     {
       // 2. Drift: straight-line flight over the whole step, every collision at its exact time.
       Phase timer(sum.wall_drift);
-      const DriftCounts c = drift_at(drift, p, t, h, step);
-      sum.pp_collisions += c.pp;
-      sum.wall_collisions += c.wall;
-      sum.tc_elastic += c.tc_elastic;
-      sum.restarts += c.restarts;
-      sum.max_overlap = std::max(sum.max_overlap, c.max_overlap);
+      add_drift(sum, drift_at(drift, p, t, h, step));
     }
     {
       // 3. Kick: the second half step of the forces, with the post-collision velocities.
@@ -413,13 +416,8 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
       }
       {
         Phase timer(sum.wall_drift);
-        const DriftCounts c = drift_at(drift, p, t + k * h, h, step);
+        add_drift(sum, drift_at(drift, p, t + k * h, h, step));
         cp.moved();
-        sum.pp_collisions += c.pp;
-        sum.wall_collisions += c.wall;
-        sum.tc_elastic += c.tc_elastic;
-        sum.restarts += c.restarts;
-        sum.max_overlap = std::max(sum.max_overlap, c.max_overlap);
       }
       {
         // The second half kick feels the fluid (still of t^n) at the new positions.
