@@ -1,6 +1,5 @@
-// TrajectoryRecorder and the trajectories.h5 writer: see trajectory_recorder.hpp. Every HDF5 handle
-// is owned by a small RAII wrapper so that an error path closes what it opened (hdf5_snapshot.cpp
-// keeps its helpers private, hence these local ones).
+// TrajectoryRecorder and the trajectories.h5 writer: see trajectory_recorder.hpp. The HDF5 helpers
+// (RAII handles, attributes, datasets with units, the file frame) are those of hdf5_writer.hpp.
 #include "solver/io/trajectory_recorder.hpp"
 
 #include <algorithm>
@@ -10,67 +9,13 @@
 #include <string>
 #include <utility>
 
-#include <hdf5.h>
-
-#include "solver/io/hdf5_snapshot.hpp"
+#include "solver/io/hdf5_writer.hpp"
 
 namespace sluice {
 
 namespace {
 
 constexpr std::size_t kAbsent = std::numeric_limits<std::size_t>::max();
-
-class Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Handle(hid_t id, Closer close, const char* what) : id_(id), close_(close) {
-    if (id_ < 0) throw OutputError(std::string("HDF5: cannot ") + what);
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() {
-    if (id_ >= 0) close_(id_);
-  }
-  [[nodiscard]] hid_t get() const noexcept { return id_; }
-
- private:
-  hid_t id_;
-  Closer close_;
-};
-
-void check(herr_t status, const char* what) {
-  if (status < 0) throw OutputError(std::string("HDF5: cannot ") + what);
-}
-
-template <class T>
-void scalar_attribute(hid_t where, const char* name, hid_t type, const T& value) {
-  Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create a scalar dataspace");
-  Handle attr(H5Acreate2(where, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "create an attribute");
-  check(H5Awrite(attr.get(), type, &value), "write an attribute");
-}
-
-void string_attribute(hid_t where, const char* name, const std::string& value) {
-  Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "copy the string type");
-  check(H5Tset_size(type.get(), value.empty() ? 1 : value.size()), "size a string type");
-  check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), "pad a string type");
-  Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create a scalar dataspace");
-  Handle attr(H5Acreate2(where, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-              "create an attribute");
-  check(H5Awrite(attr.get(), type.get(), value.c_str()), "write an attribute");
-}
-
-/// Dataset of the given shape (rank 1 to 3) from `data`, with its `units`.
-void dataset(hid_t where, const char* name, hid_t file_type, hid_t mem_type, std::initializer_list<hsize_t> shape,
-             const void* data, const char* units) {
-  const std::vector<hsize_t> dims(shape);
-  hsize_t total = 1;
-  for (const hsize_t d : dims) total *= d;
-  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, "create a dataspace");
-  Handle set(H5Dcreate2(where, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
-             (std::string("create the dataset ") + name).c_str());
-  if (total > 0) check(H5Dwrite(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write a dataset");
-  string_attribute(set.get(), "units", units);
-}
 
 }  // namespace
 
@@ -115,24 +60,18 @@ void TrajectoryRecorder::sample(double t, const ParticleStore& s) {
 }
 
 void TrajectoryRecorder::write(const std::filesystem::path& file) const {
-  try {
-    // HDF5 prints its own error stack by default; we report through exceptions instead.
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    Handle f(H5Fcreate(file.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create the file");
+  h5::write_file(file, [&](hid_t f) {
     const std::int32_t version = trajectory_format_version;
-    scalar_attribute(f.get(), "format_version", H5T_NATIVE_INT32, version);
-    string_attribute(f.get(), "sluice_version", SLUICE_VERSION);
+    h5::scalar_attribute(f, "format_version", H5T_NATIVE_INT32, version);
+    h5::string_attribute(f, "sluice_version", SLUICE_VERSION);
     const std::uint64_t m = time_.size(), k = ids_.size();
-    scalar_attribute(f.get(), "samples", H5T_NATIVE_UINT64, m);
-    scalar_attribute(f.get(), "particles", H5T_NATIVE_UINT64, k);
-    dataset(f.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m}, time_.data(), "s");
-    dataset(f.get(), "id", H5T_STD_U64LE, H5T_NATIVE_UINT64, {k}, ids_.data(), "-");
-    dataset(f.get(), "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, pos_.data(), "m");
-    dataset(f.get(), "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, vel_.data(), "m/s");
-    check(H5Fflush(f.get(), H5F_SCOPE_LOCAL), "flush the file");
-  } catch (const OutputError& e) {
-    throw OutputError(file.string() + ": " + e.what());
-  }
+    h5::scalar_attribute(f, "samples", H5T_NATIVE_UINT64, m);
+    h5::scalar_attribute(f, "particles", H5T_NATIVE_UINT64, k);
+    h5::dataset(f, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m}, time_.data(), "s");
+    h5::dataset(f, "id", H5T_STD_U64LE, H5T_NATIVE_UINT64, {k}, ids_.data(), "-");
+    h5::dataset(f, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, pos_.data(), "m");
+    h5::dataset(f, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, vel_.data(), "m/s");
+  });
 }
 
 }  // namespace sluice

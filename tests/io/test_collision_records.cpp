@@ -20,6 +20,7 @@
 #include "solver/particles/collision_record.hpp"
 #include "solver/particles/free_flight.hpp"
 #include "tests/collision/collision_fixtures.hpp"
+#include "tests/support/hdf5_read.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using namespace sluice;
@@ -27,6 +28,7 @@ using namespace sluice;
 using WallRec = records::WallImpact;
 using PairRec = records::PairImpact;
 using sluice::test::SceneSpec;
+using namespace sluice::testing;
 
 namespace {
 
@@ -105,50 +107,6 @@ GasRun run_gas(int threads, CollisionRecorder* rec, const GasSpec& g = {}) {
   out.store = sc.store;
   out.legacy_counts = eng.pp_counts();
   return out;
-}
-
-// --- reading HDF5 back ------------------------------------------------------------------------
-
-std::vector<hsize_t> dims_of(hid_t f, const char* path) {
-  const hid_t set = H5Dopen2(f, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  const hid_t space = H5Dget_space(set);
-  std::vector<hsize_t> d(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space)));
-  H5Sget_simple_extent_dims(space, d.data(), nullptr);
-  H5Sclose(space);
-  H5Dclose(set);
-  return d;
-}
-
-template <class T>
-std::vector<T> read(hid_t f, const char* path, hid_t mem_type, std::size_t n) {
-  std::vector<T> v(n);
-  const hid_t set = H5Dopen2(f, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  if (n > 0) REQUIRE(H5Dread(set, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
-  H5Dclose(set);
-  return v;
-}
-
-template <class T>
-T attribute(hid_t where, const char* name, hid_t mem_type) {
-  T v{};
-  const hid_t a = H5Aopen(where, name, H5P_DEFAULT);
-  REQUIRE(a >= 0);
-  REQUIRE(H5Aread(a, mem_type, &v) >= 0);
-  H5Aclose(a);
-  return v;
-}
-
-std::string string_attribute(hid_t f, const char* object, const char* name) {
-  const hid_t a = H5Aopen_by_name(f, object, name, H5P_DEFAULT, H5P_DEFAULT);
-  REQUIRE(a >= 0);
-  const hid_t t = H5Aget_type(a);
-  std::string v(H5Tget_size(t), '\0');
-  REQUIRE(H5Aread(a, t, v.data()) >= 0);
-  H5Tclose(t);
-  H5Aclose(a);
-  return v.substr(0, v.find('\0'));
 }
 
 }  // namespace

@@ -10,9 +10,11 @@
 #include "solver/io/hdf5_snapshot.hpp"
 #include "solver/io/output_writer.hpp"
 #include "solver/io/xdmf_index.hpp"
+#include "tests/support/hdf5_read.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using namespace sluice;
+using namespace sluice::testing;
 
 namespace {
 
@@ -51,26 +53,6 @@ Dataset info(hid_t file, const char* path) {
   return d;
 }
 
-template <class T>
-std::vector<T> read(hid_t file, const char* path, hid_t mem_type, std::size_t count) {
-  std::vector<T> v(count);
-  const hid_t set = H5Dopen2(file, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  REQUIRE(H5Dread(set, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
-  H5Dclose(set);
-  return v;
-}
-
-template <class T>
-T read_attr(hid_t where, const char* name, hid_t mem_type) {
-  T v{};
-  const hid_t a = H5Aopen(where, name, H5P_DEFAULT);
-  REQUIRE(a >= 0);
-  REQUIRE(H5Aread(a, mem_type, &v) >= 0);
-  H5Aclose(a);
-  return v;
-}
-
 }  // namespace
 
 TEST_CASE("hdf5 snapshot: round trip of every dataset, with the documented shapes and types") {
@@ -83,9 +65,9 @@ TEST_CASE("hdf5 snapshot: round trip of every dataset, with the documented shape
 
   const hid_t f = H5Fopen(file.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   REQUIRE(f >= 0);
-  CHECK(read_attr<double>(f, "time", H5T_NATIVE_DOUBLE) == 0.125);
-  CHECK(read_attr<std::uint64_t>(f, "step", H5T_NATIVE_UINT64) == 42);
-  CHECK(read_attr<std::int32_t>(f, "format_version", H5T_NATIVE_INT32) == output_format_version);
+  CHECK(attribute<double>(f, "time", H5T_NATIVE_DOUBLE) == 0.125);
+  CHECK(attribute<std::uint64_t>(f, "step", H5T_NATIVE_UINT64) == 42);
+  CHECK(attribute<std::int32_t>(f, "format_version", H5T_NATIVE_INT32) == output_format_version);
   {
     const hid_t a = H5Aopen(f, "sluice_version", H5P_DEFAULT);
     REQUIRE(a >= 0);

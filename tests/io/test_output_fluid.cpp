@@ -12,9 +12,11 @@
 #include "solver/io/hdf5_snapshot.hpp"
 #include "solver/io/output_writer.hpp"
 #include "solver/io/xdmf_index.hpp"
+#include "tests/support/hdf5_read.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using namespace sluice;
+using namespace sluice::testing;
 
 namespace {
 
@@ -41,27 +43,6 @@ void fill(fluid::FluidSolver& s) {
     for (std::size_t c = 0; c < f.u[static_cast<std::size_t>(d)].size(); ++c)
       f.u[static_cast<std::size_t>(d)][c] = 1.0 + static_cast<double>(c) + 0.25 * d;
   for (std::size_t c = 0; c < f.p.size(); ++c) f.p[c] = -3.0 * static_cast<double>(c) + 0.125;
-}
-
-std::vector<hsize_t> dims_of(hid_t file, const char* path) {
-  const hid_t set = H5Dopen2(file, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  const hid_t space = H5Dget_space(set);
-  std::vector<hsize_t> d(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space)));
-  H5Sget_simple_extent_dims(space, d.data(), nullptr);
-  H5Sclose(space);
-  H5Dclose(set);
-  return d;
-}
-
-template <class T>
-std::vector<T> read(hid_t file, const char* path, hid_t mem_type, std::size_t count) {
-  std::vector<T> v(count);
-  const hid_t set = H5Dopen2(file, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  REQUIRE(H5Dread(set, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
-  H5Dclose(set);
-  return v;
 }
 
 std::size_t count(const std::string& s, const std::string& what) {

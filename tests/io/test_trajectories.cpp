@@ -11,9 +11,11 @@
 
 #include "solver/io/hdf5_snapshot.hpp"
 #include "solver/io/trajectory_recorder.hpp"
+#include "tests/support/hdf5_read.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using namespace sluice;
+using namespace sluice::testing;
 
 namespace {
 
@@ -25,48 +27,6 @@ ParticleStore store_at(double t, const std::vector<std::uint64_t>& ids) {
     s.push_back(i, {x, 10.0 * t, 0.0}, {0.0, 10.0, -x}, 1e-3);
   }
   return s;
-}
-
-std::vector<hsize_t> dims_of(hid_t f, const char* path) {
-  const hid_t set = H5Dopen2(f, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  const hid_t space = H5Dget_space(set);
-  std::vector<hsize_t> d(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space)));
-  H5Sget_simple_extent_dims(space, d.data(), nullptr);
-  H5Sclose(space);
-  H5Dclose(set);
-  return d;
-}
-
-template <class T>
-std::vector<T> read(hid_t f, const char* path, hid_t mem_type, std::size_t n) {
-  std::vector<T> v(n);
-  const hid_t set = H5Dopen2(f, path, H5P_DEFAULT);
-  REQUIRE(set >= 0);
-  if (n > 0) REQUIRE(H5Dread(set, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
-  H5Dclose(set);
-  return v;
-}
-
-template <class T>
-T attribute(hid_t where, const char* name, hid_t mem_type) {
-  T v{};
-  const hid_t a = H5Aopen(where, name, H5P_DEFAULT);
-  REQUIRE(a >= 0);
-  REQUIRE(H5Aread(a, mem_type, &v) >= 0);
-  H5Aclose(a);
-  return v;
-}
-
-std::string units(hid_t f, const char* object) {
-  const hid_t a = H5Aopen_by_name(f, object, "units", H5P_DEFAULT, H5P_DEFAULT);
-  REQUIRE(a >= 0);
-  const hid_t t = H5Aget_type(a);
-  std::string v(H5Tget_size(t), '\0');
-  REQUIRE(H5Aread(a, t, v.data()) >= 0);
-  H5Tclose(t);
-  H5Aclose(a);
-  return v.substr(0, v.find('\0'));
 }
 
 }  // namespace
@@ -126,10 +86,10 @@ TEST_CASE("records: trajectories.h5 round trip with the documented layout") {
       }
   CHECK(bad == 0);
   CHECK(pos[3 * (2 * k + 1)] == 2.0);  // row (sample 2, particle id 2): x = id
-  CHECK(units(f, "/time") == "s");
-  CHECK(units(f, "/position") == "m");
-  CHECK(units(f, "/velocity") == "m/s");
-  CHECK(units(f, "/id") == "-");
+  CHECK(string_attribute(f, "/time", "units") == "s");
+  CHECK(string_attribute(f, "/position", "units") == "m");
+  CHECK(string_attribute(f, "/velocity", "units") == "m/s");
+  CHECK(string_attribute(f, "/id", "units") == "-");
   H5Fclose(f);
 
   const auto bad_file = dir.path() / "missing" / "trajectories.h5";

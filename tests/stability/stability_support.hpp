@@ -1,7 +1,9 @@
 // Helpers of the stability suite (tests/stability): build and run a scene from a case text, and the
 // outcome checks every extreme scene asserts (finite state, every particle inside the box, no
 // overlap beyond a tolerance by brute force, kinetic energy and momentum), plus a dense packing
-// generator (a jittered face-centred cubic lattice at a chosen solid fraction, possibly periodic).
+// generator (a jittered face-centred cubic lattice at a chosen solid fraction, possibly periodic),
+// and the case texts several tests share (an elastic periodic gas, a settling bed, one sphere in a
+// box), whose values are TOML text so that a test may also leave a {PLACEHOLDER} to fill later.
 // Units: SI.
 #pragma once
 
@@ -32,6 +34,103 @@ inline std::string fill(std::string text, const std::vector<std::pair<std::strin
     for (auto p = at; p != std::string::npos; p = text.find(tag, p + value.size())) text.replace(p, tag.size(), value);
   }
   return text;
+}
+
+/// The first lines of a stability case: the format, [run] with the placeholders {T_END} and {DT},
+/// and [domain] from the origin; the case goes on with the domain's `hi`.
+inline constexpr char case_head[] = R"(
+format = 1
+[run]
+t_end = {T_END}
+dt = {DT}
+[domain]
+lo = [0.0, 0.0, 0.0]
+)";
+
+/// An elastic (e = 1) periodic gas of `count` spheres at random, isotropic speeds `speed`, in the
+/// cube [0, edge]^3, no gravity, no fluid.
+struct GasCase {
+  std::string t_end, dt, edge;
+  std::string mu = "0.0";
+  std::string count, diameter = "1.0e-3", speed, seed;
+};
+
+inline std::string gas_case(const GasCase& c) {
+  return fill(std::string(case_head) + R"(hi = [{EDGE}, {EDGE}, {EDGE}]
+periodic = [true, true, true]
+[particles]
+density = 2650.0
+[particles.collisions]
+e = 1.0
+mu = {MU}
+[[particles.init]]
+kind = "random"
+count = {COUNT}
+diameter = {DIAMETER}
+random_speed = {SPEED}
+seed = {SEED}
+)",
+              {{"T_END", c.t_end}, {"DT", c.dt}, {"EDGE", c.edge}, {"MU", c.mu}, {"COUNT", c.count},
+               {"DIAMETER", c.diameter}, {"SPEED", c.speed}, {"SEED", c.seed}});
+}
+
+/// A bed: `count` spheres placed at random, at rest, in a closed 6 x 8 x 6 mm box, falling under
+/// gravity (y down); walls and particles with their own restitution and friction, TC model `tc`.
+/// The defaults are the bed of test_inelastic_collapse.cpp at e = 0.5.
+struct BedCase {
+  std::string t_end = "0.1", dt = "5.0e-4";
+  std::string wall_e = "0.5", wall_mu = "0.4";
+  std::string e = "0.5", mu = "0.4", tc = "1.0e-5";
+  std::string count = "120", diameter = "1.0e-3", seed = "3";
+};
+
+inline std::string bed_case(const BedCase& c) {
+  return fill(std::string(case_head) + R"(hi = [0.006, 0.008, 0.006]
+[domain.wall]
+e = {WALL_E}
+mu = {WALL_MU}
+[gravity]
+acceleration = [0.0, -9.81, 0.0]
+[particles]
+density = 2650.0
+[particles.collisions]
+e = {E}
+mu = {MU}
+tc = {TC}
+[[particles.init]]
+kind = "random"
+count = {COUNT}
+diameter = {DIAMETER}
+seed = {SEED}
+)",
+              {{"T_END", c.t_end}, {"DT", c.dt}, {"WALL_E", c.wall_e}, {"WALL_MU", c.wall_mu}, {"E", c.e},
+               {"MU", c.mu}, {"TC", c.tc}, {"COUNT", c.count}, {"DIAMETER", c.diameter}, {"SEED", c.seed}});
+}
+
+/// One sphere (d = 1 mm) in a closed 10 mm box with walls of restitution `wall_e` and friction
+/// `wall_mu`, no gravity, no fluid; `collisions` is a [particles.collisions] table or empty.
+struct SphereCase {
+  std::string t_end, dt, wall_e, wall_mu;
+  std::string collisions;
+  std::string position, velocity;  ///< TOML vectors
+};
+
+inline std::string sphere_case(const SphereCase& c) {
+  return fill(std::string(case_head) + R"(hi = [0.01, 0.01, 0.01]
+[domain.wall]
+e = {WALL_E}
+mu = {WALL_MU}
+[particles]
+density = 2650.0
+{COLLISIONS}
+[[particles.init]]
+kind = "list"
+positions = [{POSITION}]
+velocities = [{VELOCITY}]
+diameters = 1.0e-3
+)",
+              {{"T_END", c.t_end}, {"DT", c.dt}, {"WALL_E", c.wall_e}, {"WALL_MU", c.wall_mu},
+               {"COLLISIONS", c.collisions}, {"POSITION", c.position}, {"VELOCITY", c.velocity}});
 }
 
 inline Scene scene_of(const std::string& text) { return build_scene(read_case_string(text, "stability.toml")); }

@@ -18,14 +18,7 @@ using namespace sluice::stability;
 
 namespace {
 
-const std::string cavity_case = R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = {DT}
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [1.0, 1.0, 1.0]
+const std::string cavity_case = std::string(case_head) + R"(hi = [1.0, 1.0, 1.0]
 planar = true
 [fluid]
 density = 1.0

@@ -20,25 +20,12 @@ TEST_CASE("stability: an oblique wall impact with mu_w = 0, 0.01 and 10: slide, 
   //  mu = 0.01: 1 > 3.5 * 0.01 * 1.5 -> slides: u_x = 1 - mu (1 + e) = 0.985,
   //             omega_z = -5/(2R) mu (1 + e) = -75 rad/s (the contact point's slip is reduced).
   //  mu = 10:   sticks: u_x = 1 - 2/7 = 5/7, omega_z = -(5/7)/R: the contact point rolls without slip.
-  const std::string text = R"(
-format = 1
-[run]
-t_end = 1.0e-3
-dt = 1.0e-3
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.01, 0.01, 0.01]
-[domain.wall]
-e = 0.5
-mu = {MU}
-[particles]
-density = 2650.0
-[[particles.init]]
-kind = "list"
-positions = [[0.002, 0.001, 0.005]]
-velocities = [[1.0, -1.0, 0.0]]
-diameters = 1.0e-3
-)";
+  const std::string text = sphere_case({.t_end = "1.0e-3",
+                                        .dt = "1.0e-3",
+                                        .wall_e = "0.5",
+                                        .wall_mu = "{MU}",
+                                        .position = "[0.002, 0.001, 0.005]",
+                                        .velocity = "[1.0, -1.0, 0.0]"});
   const double r = 5e-4;
   for (const double mu : {0.0, 0.01, 10.0}) {
     CAPTURE(mu);
@@ -72,34 +59,17 @@ diameters = 1.0e-3
 namespace {
 
 // A periodic gas of 300 spheres (d = 1 mm, phi 0.16), e = 1, speeds 1 m/s, no gravity.
-const std::string gas_case = R"(
-format = 1
-[run]
-t_end = 2.0e-2
-dt = 1.0e-3
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.01, 0.01, 0.01]
-periodic = [true, true, true]
-[particles]
-density = 2650.0
-[particles.collisions]
-e = 1.0
-mu = {MU}
-[[particles.init]]
-kind = "random"
-count = 300
-diameter = 1.0e-3
-random_speed = 1.0
-seed = 4
-)";
+std::string gas(double mu) {
+  return gas_case(
+      {.t_end = "2.0e-2", .dt = "1.0e-3", .edge = "0.01", .mu = num(mu), .count = "300", .speed = "1.0", .seed = "4"});
+}
 
 }  // namespace
 
 TEST_CASE("stability: an elastic gas with mu = 0 conserves the energy, with mu = 10 it never gains any") {
   for (const double mu : {0.0, 10.0}) {
     CAPTURE(mu);
-    Scene s = scene_of(fill(gas_case, {{"MU", num(mu)}}));
+    Scene s = scene_of(gas(mu));
     const double e0 = kinetic_energy(s.particles, 2650.0);
     const Vec3d p0 = momentum(s.particles, 2650.0);
     const RunSummary sum = run_scene(s, RunOptions{});
@@ -126,31 +96,7 @@ TEST_CASE("stability: an elastic gas with mu = 0 conserves the energy, with mu =
 TEST_CASE("stability: beds with mu = 0 and mu = 10 settle under gravity, rest and never overlap") {
   // The bed of test_inelastic_collapse.cpp (120 spheres, e = 0.5, TC model), with the friction of
   // particles and walls at the two extremes.
-  const std::string text = R"(
-format = 1
-[run]
-t_end = 0.1
-dt = 5.0e-4
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.006, 0.008, 0.006]
-[domain.wall]
-e = 0.5
-mu = {MU}
-[gravity]
-acceleration = [0.0, -9.81, 0.0]
-[particles]
-density = 2650.0
-[particles.collisions]
-e = 0.5
-mu = {MU}
-tc = 1.0e-5
-[[particles.init]]
-kind = "random"
-count = 120
-diameter = 1.0e-3
-seed = 3
-)";
+  const std::string text = bed_case({.wall_mu = "{MU}", .mu = "{MU}"});
   for (const double mu : {0.0, 10.0}) {
     CAPTURE(mu);
     Scene s = scene_of(fill(text, {{"MU", num(mu)}}));

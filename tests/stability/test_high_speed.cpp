@@ -20,27 +20,18 @@ using namespace sluice::stability;
 
 namespace {
 
-// One sphere (d = 1 mm) in a 10 mm box, no gravity, no fluid, aimed head-on at the x_hi wall.
-const std::string wall_case = R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = {DT}
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.01, 0.01, 0.01]
-[domain.wall]
-e = {EW}
-mu = {MUW}
-[particles]
-density = 2650.0
-{COLLISIONS}
-[[particles.init]]
-kind = "list"
-positions = [[0.005, 0.005, 0.005]]
-velocities = [[100.0, 0.0, 0.0]]
-diameters = 1.0e-3
-)";
+// One sphere (d = 1 mm) at the centre of a 10 mm box, no gravity, no fluid, aimed head-on at the
+// x_hi wall at 100 m/s (or with `velocity`), with the given steps, wall and collisions.
+std::string wall_case(double t_end, double dt, const std::string& ew, const std::string& muw, const std::string& coll,
+                      const std::string& velocity = "[100.0, 0.0, 0.0]") {
+  return sphere_case({.t_end = num(t_end),
+                      .dt = num(dt),
+                      .wall_e = ew,
+                      .wall_mu = muw,
+                      .collisions = coll,
+                      .position = "[0.005, 0.005, 0.005]",
+                      .velocity = velocity});
+}
 
 /// Exact 1D flight with bounces between the centre limits a and b (restitution e per bounce)
 /// over time t; returns {x, u, bounces}.
@@ -74,11 +65,7 @@ TEST_CASE("stability: a sphere at 100 m/s aimed head-on at a wall bounces off it
           CAPTURE(ew);
           CAPTURE(coll);
           CAPTURE(muw);
-          Scene s = scene_of(fill(wall_case, {{"T_END", num(dt)},
-                                              {"DT", num(dt)},
-                                              {"EW", num(ew)},
-                                              {"MUW", muw},
-                                              {"COLLISIONS", coll}}));
+          Scene s = scene_of(wall_case(dt, dt, num(ew), muw, coll));
           const RunSummary sum = run_scene(s, RunOptions{});
           REQUIRE(all_finite(s.particles));
           REQUIRE(all_inside(s.particles, s.domain));
@@ -103,9 +90,7 @@ TEST_CASE("stability: a sphere at 100 m/s aimed head-on at a wall bounces off it
 
 TEST_CASE("stability: an oblique sphere at 100 m/s with wall friction stays in the box for 100 steps") {
   // Aimed at a corner (the three walls in turn), e_w = 0.9, mu_w = 0.4, steps of 10 box lengths.
-  std::string text = fill(wall_case, {{"T_END", num(0.1)}, {"DT", num(1e-3)}, {"EW", "0.9"}, {"MUW", "0.4"}, {"COLLISIONS", ""}});
-  text.replace(text.find("[[100.0, 0.0, 0.0]]"), 19, "[[100.0, 37.0, -61.0]]");
-  Scene s = scene_of(text);
+  Scene s = scene_of(wall_case(0.1, 1e-3, "0.9", "0.4", "", "[100.0, 37.0, -61.0]"));
   const double e0 = kinetic_energy(s.particles, 2650.0);
   const RunSummary sum = run_scene(s, RunOptions{});
   REQUIRE(all_finite(s.particles));
@@ -158,34 +143,16 @@ diameters = 1.0e-3
 namespace {
 
 // A periodic gas of 500 spheres (d = 1 mm, phi = 0.2), e = 1, mu = 0, no gravity.
-const std::string gas_case = R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = {DT}
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.01378, 0.01378, 0.01378]
-periodic = [true, true, true]
-[particles]
-density = 2650.0
-[particles.collisions]
-e = 1.0
-mu = 0.0
-[[particles.init]]
-kind = "random"
-count = 500
-diameter = 1.0e-3
-random_speed = 10.0
-seed = 7
-)";
+std::string gas(double t_end, double dt) {
+  return gas_case({.t_end = num(t_end), .dt = num(dt), .edge = "0.01378", .count = "500", .speed = "10.0", .seed = "7"});
+}
 
 }  // namespace
 
 TEST_CASE("stability: a gas at five diameters per step conserves energy and momentum and never overlaps") {
   // Speed 10 m/s; dt = 5e-4 s: each sphere flies 5 mm = 5 diameters per step, past several cells of
   // the engine's cell list and Verlet list, and meets its neighbours several times per step.
-  Scene s = scene_of(fill(gas_case, {{"T_END", num(2e-3)}, {"DT", num(5e-4)}}));
+  Scene s = scene_of(gas(2e-3, 5e-4));
   const double e0 = kinetic_energy(s.particles, 2650.0);
   const Vec3d p0 = momentum(s.particles, 2650.0);
   const double p_scale = mass_of(1e-3, 2650.0) * 10.0 * 500.0;
@@ -214,8 +181,8 @@ TEST_CASE("stability: the event sequence does not depend on the step length (fre
   // both runs produce the same collisions, and the same positions up to round-off. Over 0.2 ms a
   // sphere meets about one neighbour, too few collisions for chaos to amplify round-off (the
   // separation grows by ~ d / gap ~ 10 per collision).
-  Scene a = scene_of(fill(gas_case, {{"T_END", num(2e-4)}, {"DT", num(2e-4)}}));
-  Scene b = scene_of(fill(gas_case, {{"T_END", num(2e-4)}, {"DT", num(1e-5)}}));
+  Scene a = scene_of(gas(2e-4, 2e-4));
+  Scene b = scene_of(gas(2e-4, 1e-5));
   const RunSummary sa = run_scene(a, RunOptions{});
   const RunSummary sb = run_scene(b, RunOptions{});
   double dx = 0.0;

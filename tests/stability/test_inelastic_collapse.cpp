@@ -23,31 +23,8 @@ using namespace sluice::stability;
 
 namespace {
 
-const std::string bed_case = R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = 5.0e-4
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.006, 0.008, 0.006]
-[domain.wall]
-e = {E}
-mu = 0.4
-[gravity]
-acceleration = [0.0, -9.81, 0.0]
-[particles]
-density = 2650.0
-[particles.collisions]
-e = {E}
-mu = 0.4
-tc = {TC}
-[[particles.init]]
-kind = "random"
-count = 120
-diameter = 1.0e-3
-seed = 3
-)";
+/// The bed at restitution e (walls and particles) and TC model tc, over 0.1 s.
+std::string bed(double e, const std::string& tc) { return bed_case({.wall_e = num(e), .e = num(e), .tc = tc}); }
 
 /// Solid fraction of the bed below the height y_cut (the spheres' volume whose centre lies below
 /// it, over the box section times y_cut): a rough measure of the packing.
@@ -63,7 +40,7 @@ double bed_fraction(const ParticleStore& s, double y_cut) {
 TEST_CASE("stability: e = 0 and e = 0.5 beds settle under gravity, come to rest and never stall (TC model)") {
   for (const double e : {0.0, 0.5}) {
     CAPTURE(e);
-    Scene s = scene_of(fill(bed_case, {{"T_END", "0.1"}, {"E", num(e)}, {"TC", "1.0e-5"}}));
+    Scene s = scene_of(bed(e, "1.0e-5"));
     const RunSummary sum = run_scene(s, RunOptions{});
     REQUIRE(sum.steps == 200);
     REQUIRE(all_finite(s.particles));
@@ -105,7 +82,7 @@ TEST_CASE("stability: without the TC model an inelastic bed hits the event cap w
   // runtime error, instead of stalling.
   for (const double e : {0.0, 0.5}) {
     CAPTURE(e);
-    std::string text = fill(bed_case, {{"T_END", "0.1"}, {"E", num(e)}, {"TC", "0.0"}});
+    std::string text = bed(e, "0.0");
     text.replace(text.find("tc = 0.0"), 8, "tc = 0.0\nmax_events_per_step = 20000");
     Scene s = scene_of(text);
     std::string what;
@@ -137,7 +114,7 @@ TEST_CASE("stability: without the TC model an inelastic bed hits the event cap w
 // The cap error names the case keys a user sets (particles.collisions.tc,
 // particles.collisions.max_events_per_step) and the step and time (the stepper adds them).
 TEST_CASE("stability: the event-cap error names the case keys particles.collisions.tc and max_events_per_step") {
-  std::string text = fill(bed_case, {{"T_END", "0.1"}, {"E", "0.0"}, {"TC", "0.0"}});
+  std::string text = bed(0.0, "0.0");
   text.replace(text.find("tc = 0.0"), 8, "tc = 0.0\nmax_events_per_step = 20000");
   Scene s = scene_of(text);
   try {
@@ -168,14 +145,7 @@ std::string elastic_case(bool periodic, double t_end, double dt) {
     hi = {len, len, len};
   }
   const auto v = random_velocities(pk.positions.size(), 1.0, 5);
-  return fill(R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = {DT}
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = {HI}
+  return fill(std::string(case_head) + R"(hi = {HI}
 periodic = {PER}
 [domain.wall]
 e = 1.0

@@ -18,27 +18,13 @@ using namespace sluice::stability;
 
 TEST_CASE("stability: an elastic gas with diameters spanning 10x conserves energy and momentum, never overlaps") {
   // 400 spheres, d uniform in [0.1, 1] mm, in a periodic 6 mm box: phi = 0.27 (E[d^3] = 0.278 mm^3).
-  const std::string text = R"(
-format = 1
-[run]
-t_end = 5.0e-3
-dt = 1.0e-3
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.006, 0.006, 0.006]
-periodic = [true, true, true]
-[particles]
-density = 2650.0
-[particles.collisions]
-e = 1.0
-mu = 0.0
-[[particles.init]]
-kind = "random"
-count = 400
-diameter = [1.0e-4, 1.0e-3]
-random_speed = 1.0
-seed = 8
-)";
+  const std::string text = gas_case({.t_end = "5.0e-3",
+                                     .dt = "1.0e-3",
+                                     .edge = "0.006",
+                                     .count = "400",
+                                     .diameter = "[1.0e-4, 1.0e-3]",
+                                     .speed = "1.0",
+                                     .seed = "8"});
   Scene s = scene_of(text);
   double dmin = 1.0, dmax = 0.0, pscale = 0.0;
   for (double d : s.particles.d) {
@@ -66,31 +52,7 @@ seed = 8
 }
 
 TEST_CASE("stability: a bed with diameters spanning 10x settles under gravity, rests and never overlaps") {
-  const std::string text = R"(
-format = 1
-[run]
-t_end = 0.1
-dt = 5.0e-4
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.006, 0.008, 0.006]
-[domain.wall]
-e = 0.5
-mu = 0.4
-[gravity]
-acceleration = [0.0, -9.81, 0.0]
-[particles]
-density = 2650.0
-[particles.collisions]
-e = 0.5
-mu = 0.4
-tc = 1.0e-5
-[[particles.init]]
-kind = "random"
-count = 300
-diameter = [1.0e-4, 1.0e-3]
-seed = 5
-)";
+  const std::string text = bed_case({.count = "300", .diameter = "[1.0e-4, 1.0e-3]", .seed = "5"});
   Scene s = scene_of(text);
   const RunSummary sum = run_scene(s, RunOptions{});
   REQUIRE(all_finite(s.particles));

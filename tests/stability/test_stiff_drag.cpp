@@ -36,14 +36,7 @@ constexpr double d_p = 1e-5, rho_p = 2650.0, rho_f = 1000.0, mu_f = 1.005e-3, g 
 constexpr double tau_p = rho_p * d_p * d_p / (18.0 * mu_f);
 constexpr double v_stokes = tau_p * g * (1.0 - rho_f / rho_p);
 
-const std::string quiescent_case = R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = {DT}
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [4.0e-4, 1.0e-3, 4.0e-4]
+const std::string quiescent_case = std::string(case_head) + R"(hi = [4.0e-4, 1.0e-3, 4.0e-4]
 [domain.wall]
 e = 0.5
 [gravity]
@@ -205,14 +198,7 @@ namespace {
 // A uniform stream (periodic in x, free-slip planes at y = 0 and y = H for the fluid, walls for the
 // particles) carrying 10 um grains, two-way coupled. The uniform stream with the hydrostatic
 // pressure is an exact steady state of the fluid; the grains' feedback perturbs it slightly.
-const std::string stream_case = R"(
-format = 1
-[run]
-t_end = {T_END}
-dt = {DT}
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [2.0e-3, 1.0e-3, 1.0e-4]
+const std::string stream_case = std::string(case_head) + R"(hi = [2.0e-3, 1.0e-3, 1.0e-4]
 periodic = [true, false, false]
 planar = true
 [domain.wall]
