@@ -32,10 +32,10 @@
 //               Error = RMS velocity error / RMS exact velocity at t_end.
 //                 grid       nu = 0.01 (Re 100), t_end = 1, dt = 0.01 (BDF2), n = 16 ... 128;
 //                            central vs QUICK vs upwind;
-//                 timestep   nu = 0.25, t_end = 2, 64^2 central, dt = 1 ... 1/32, implicit Euler vs
+//                 timestep   nu = 0.25, t_end = 2, 64^2 (32^2 --quick) central, dt = 1 ... 1/32, implicit Euler vs
 //                            BDF2; error against the exact solution and against the dt/4-finer
 //                            run on the same grid (which cancels the spatial error);
-//                 tolerance  the grid case at 64^2 QUICK, SIMPLEC outer_tol 1e-1 ... 1e-8
+//                 tolerance  the grid case at 64^2 (32^2 --quick) QUICK, SIMPLEC outer_tol 1e-1 ... 1e-8
 //                            (max_outer 200); error against exact and against outer_tol = 1e-10.
 //   seed        cases/sudden_expansion SHORTENED to t_end = --t-end (default 10 ms = 100 steps);
 //               reference: the case's own settings (200 x 30, dt = 1e-4 s, max_outer 40,
@@ -164,8 +164,8 @@ void write_study(const Options& opt, const std::string& study, const std::vector
     std::ofstream csv(opt.out / (study + ".csv"));
     csv << "study,scenario,method,knob,value,metric,error,wall_s,wall_min_s,wall_max_s,note\n";
     for (const Row& r : rows)
-      csv << study << ',' << r.scenario << ',' << r.method << ',' << r.knob << ',' << fmt_g(r.value, 10) << ','
-          << r.metric << ',' << fmt_g(r.error, 10) << ',' << fmt_g(r.wall, 6) << ',' << fmt_g(r.wall_min, 6) << ','
+      csv << study << ",\"" << r.scenario << "\",\"" << r.method << "\",\"" << r.knob << "\"," << fmt_g(r.value, 10)
+          << ",\"" << r.metric << "\"," << fmt_g(r.error, 10) << ',' << fmt_g(r.wall, 6) << ',' << fmt_g(r.wall_min, 6) << ','
           << fmt_g(r.wall_max, 6) << ",\"" << r.note << "\"\n";
   }
   std::ostringstream txt;
@@ -551,9 +551,9 @@ void study_collisions(const Options& opt) {
     const double dt_over_t0 = 0.25 / m;
     const std::string note = "t0 Enskog " + fmt_g(res.t0, 4) + " s, fitted " + fmt_g(res.t0_fit, 4) + " s; " +
                              std::to_string(res.collisions) + " collisions";
-    rows.push_back({"gas_N2000", "haff_enskog_t0", "dt/t0", dt_over_t0, "max |T/T_haff - 1|", res.err_enskog, t.median,
+    rows.push_back({"gas_N2000", "haff_enskog_t0", "dt/t0", dt_over_t0, "max abs(T/T_haff - 1)", res.err_enskog, t.median,
                     t.min, t.max, note});
-    rows.push_back({"gas_N2000", "haff_fitted_t0", "dt/t0", dt_over_t0, "max |T/T_haff - 1|", res.err_fit, t.median,
+    rows.push_back({"gas_N2000", "haff_fitted_t0", "dt/t0", dt_over_t0, "max abs(T/T_haff - 1)", res.err_fit, t.median,
                     t.min, t.max, note});
   }
   // Statistics: the particle count at dt = t0/16.
@@ -566,9 +566,9 @@ void study_collisions(const Options& opt) {
       return res.wall;
     });
     const std::string note = "t0 Enskog " + fmt_g(res.t0, 4) + " s, fitted " + fmt_g(res.t0_fit, 4) + " s";
-    rows.push_back({"gas_N_sweep", "haff_enskog_t0", "N", static_cast<double>(n), "max |T/T_haff - 1|",
+    rows.push_back({"gas_N_sweep", "haff_enskog_t0", "N", static_cast<double>(n), "max abs(T/T_haff - 1)",
                     res.err_enskog, t.median, t.min, t.max, note});
-    rows.push_back({"gas_N_sweep", "haff_fitted_t0", "N", static_cast<double>(n), "max |T/T_haff - 1|", res.err_fit,
+    rows.push_back({"gas_N_sweep", "haff_fitted_t0", "N", static_cast<double>(n), "max abs(T/T_haff - 1)", res.err_fit,
                     t.median, t.min, t.max, note});
   }
   // Settling bed against its finest run.
@@ -592,10 +592,10 @@ void study_collisions(const Options& opt) {
       res = run_bed(bed, dt, per[j], samples, false);
       return res.wall;
     });
-    rows.push_back({"settling_bed", "kdk_event_driven", "dt_s", dt, "max |<y> - <y>_ref| / d", bed_error(res), t.median,
+    rows.push_back({"settling_bed", "kdk_event_driven", "dt_s", dt, "max abs(<y> - <y>_ref) / d", bed_error(res), t.median,
                     t.min, t.max, std::to_string(res.collisions) + " collisions"});
   }
-  rows.push_back({"settling_bed", "chaos_floor", "dt_s", interval / per.front(), "max |<y> - <y>_ref| / d", floor_err,
+  rows.push_back({"settling_bed", "chaos_floor", "dt_s", interval / per.front(), "max abs(<y> - <y>_ref) / d", floor_err,
                   ref.wall, ref.wall, ref.wall, "finest run, one particle moved by 1e-9 m (1e-6 d)"});
   write_study(opt, "collisions", rows,
               "(a) periodic granular gas, d = 1 mm, e = 0.9, mu = 0, phi = 0.15, Maxwellian start (T/m = 0.01 m^2/s^2), "
@@ -716,7 +716,7 @@ void study_fluid(const Options& opt) {
     }
   }
   // (b) time step.
-  const int n_dt = 64;
+  const int n_dt = opt.quick ? 32 : 64;
   const std::vector<double> dts = opt.quick ? std::vector<double>{0.5, 0.25, 0.125, 0.0625}
                                             : std::vector<double>{1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125};
   for (auto ts : {fluid::TimeScheme::euler, fluid::TimeScheme::bdf2}) {
@@ -743,13 +743,14 @@ void study_fluid(const Options& opt) {
   // (c) SIMPLEC outer tolerance.
   {
     TgSetup base;
-    base.n = 64;
+    base.n = opt.quick ? 32 : 64;
     base.scheme = fluid::ConvectionScheme::quick;
     base.max_outer = 200;
     TgSetup tight = base;
     tight.outer_tol = 1e-10;
     const TgResult ref = run_tg(tight);
-    const std::vector<double> tols = opt.quick ? std::vector<double>{1e-1, 1e-2, 1e-3, 1e-4, 1e-6, 1e-8}
+    const std::string tol_method = "simplec_quick_" + std::to_string(base.n);
+    const std::vector<double> tols = opt.quick ? std::vector<double>{1e-2, 1e-4, 1e-5, 1e-6, 1e-8}
                                                : std::vector<double>{1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8};
     for (double tol : tols) {
       TgSetup s = base;
@@ -757,9 +758,9 @@ void study_fluid(const Options& opt) {
       TgResult res;
       const Timed t = timed(s, res);
       const std::string note = std::to_string(res.outer) + " outer its in " + std::to_string(std::lround(s.t_end / s.dt)) + " steps";
-      rows.push_back({"outer_tol", "simplec_quick_64", "outer_tol", tol, "rms velocity error vs exact", res.error,
+      rows.push_back({"outer_tol", tol_method, "outer_tol", tol, "rms velocity error vs exact", res.error,
                       t.median, t.min, t.max, note});
-      rows.push_back({"outer_tol", "simplec_quick_64", "outer_tol", tol, "rms velocity difference vs outer_tol 1e-10",
+      rows.push_back({"outer_tol", tol_method, "outer_tol", tol, "rms velocity difference vs outer_tol 1e-10",
                       rel_diff(res.u, ref.u), t.median, t.min, t.max, note + "; reference " + std::to_string(ref.outer) + " outer its"});
     }
   }
@@ -768,7 +769,8 @@ void study_fluid(const Options& opt) {
   });
   write_study(opt, "fluid", rows,
               "Decaying Taylor-Green vortices, 2D periodic [0, 2 pi]^2, rho = 1. grid: nu = 0.01, t_end = 1, dt = 0.01, "
-              "BDF2. timestep: nu = 0.25, t_end = 2, 64^2, central. outer_tol: grid case at 64^2, QUICK, max_outer 200. "
+              "BDF2. timestep: nu = 0.25, t_end = 2, central, " + std::to_string(n_dt) + "^2. outer_tol: grid case, QUICK, "
+              "max_outer 200, " + std::to_string(opt.quick ? 32 : 64) + "^2. "
               "Linear solves to 1e-12. Wall: time stepping only, median of " + std::to_string(opt.repeats) + ", 1 thread.");
 }
 

@@ -23,6 +23,11 @@ def need(module):
                  f"(Debian: apt-get install python3-{module}; or pip install {module})")
 
 
+# Errors above this are "no accuracy left" (diverged explicit updates reach 1e100): not drawn,
+# so that the axes show the useful range; the tables keep them.
+CLIP = 1e3
+
+
 def load(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -37,6 +42,10 @@ def finite_positive(s):
 
 
 def plot_study(plt, study, rows, out):
+    if study == "seed":
+        # The seed study's variant families (grid, timestep, max_outer) share one panel per metric:
+        # they are alternative ways of buying time against the same reference run.
+        rows = [dict(r, scenario="seed scene vs its reference") for r in rows if r["method"] != "reference"]
     panels = []
     for r in rows:
         key = (r["scenario"], r["metric"])
@@ -58,18 +67,19 @@ def plot_study(plt, study, rows, out):
                     continue
                 e, w = finite_positive(r["error"]), finite_positive(r["wall_s"])
                 knob = r["knob"]
-                if e is not None and w is not None:
+                if e is not None and w is not None and e <= CLIP:
                     pts.append((w, e, r["value"]))
             if not pts:
                 continue
             ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=m)
             for w, e, v in pts:
                 ax.annotate(f"{float(v):.3g}", (w, e), fontsize=6, xytext=(2, 2), textcoords="offset points")
-        ax.set_title(f"{study}: {scen}\n({knob} labelled)", fontsize=9)
+        ax.set_title(f"{study}: {scen}\n({knob} labelled; errors > {CLIP:g} not drawn)", fontsize=9)
         ax.set_xlabel("wall time [s] (median, 1 thread)")
         ax.set_ylabel(metric, fontsize=8)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     fig.tight_layout()
