@@ -59,14 +59,15 @@ def plot_study(plt, study, rows, out):
         for r in rows:
             if (r["scenario"], r["metric"]) == (scen, metric) and r["method"] not in methods:
                 methods.append(r["method"])
-        knob = ""
+        knobs = []
         for m in methods:
             pts = []
             for r in rows:
                 if (r["scenario"], r["metric"], r["method"]) != (scen, metric, m):
                     continue
                 e, w = finite_positive(r["error"]), finite_positive(r["wall_s"])
-                knob = r["knob"]
+                if r["knob"] not in knobs:
+                    knobs.append(r["knob"])
                 if e is not None and w is not None and e <= CLIP:
                     pts.append((w, e, r["value"]))
             if not pts:
@@ -74,7 +75,7 @@ def plot_study(plt, study, rows, out):
             ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=m)
             for w, e, v in pts:
                 ax.annotate(f"{float(v):.3g}", (w, e), fontsize=6, xytext=(2, 2), textcoords="offset points")
-        ax.set_title(f"{study}: {scen}\n({knob} labelled; errors > {CLIP:g} not drawn)", fontsize=9)
+        ax.set_title(f"{study}: {scen}\n({', '.join(knobs)} labelled; errors > {CLIP:g} not drawn)", fontsize=9)
         ax.set_xlabel("wall time [s] (median, 1 thread)")
         ax.set_ylabel(metric, fontsize=8)
         ax.grid(True, which="both", alpha=0.3)
