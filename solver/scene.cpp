@@ -189,10 +189,12 @@ void set_inlet_velocities(ParticleStore& s, const std::vector<InitSource>& sourc
   }
 }
 
-/// Explicit Euler with drag is unstable for a particle step above 2 tau_p, tau_p = m / beta: the
-/// error grows by |1 - dt/tau_p| per step. beta is smallest at zero slip and alpha_f = 1 for every
-/// law offered (it grows with slip and as alpha_f falls), so dt > 2 m/beta(0) for the smallest
-/// particle is an instability for sure: refused here, with the limit, instead of a silent blow-up.
+/// Explicit Euler with drag is unstable for a kick longer than 2 tau_p, tau_p = m / beta: the
+/// error grows by |1 - h/tau_p| per kick, and each step has two kicks of h = dt/2, so the step
+/// limit is 4 tau_p. beta is smallest at zero slip and alpha_f = 1 for every law offered (it grows
+/// with slip and as alpha_f falls), so dt > 4 m/beta(0) for the smallest particle is an
+/// instability for sure: refused here, with the limit, instead of a silent blow-up. (Nonlinear drag
+/// can diverge below it: 3.2 tau_p measured for Schiller-Naumann settling.)
 void refuse_unstable_explicit_euler(const Scene& sc, const CaseParams& p) {
   if (!std::holds_alternative<integrate::ExplicitEuler>(sc.integrator) || sc.particles.size() == 0) return;
   const double dt = p.coupling ? p.run.dt / p.coupling->substeps : p.run.dt;
@@ -206,12 +208,13 @@ void refuse_unstable_explicit_euler(const Scene& sc, const CaseParams& p) {
             const double t = m / law.beta(0.0, 1.0, sc.fluid.rho_f, sc.fluid.mu_f, d);
             if (t < tau) tau = t, d_at = d;
           }
-          if (dt > 2.0 * tau)
+          if (dt > 4.0 * tau)
             throw std::invalid_argument(fmt::format(
                 "particles.integrator = \"explicit_euler\" is unstable here: the particle step {} s exceeds "
-                "2 tau_p = {:.4g} s (tau_p = m / beta at zero slip of the smallest particle, d = {} m); use "
-                "integrator = \"exponential\" (stable for any step) or a step below {:.4g} s",
-                dt, 2.0 * tau, d_at, 2.0 * tau));
+                "4 tau_p = {:.4g} s (each half-step kick must stay below 2 tau_p; tau_p = m / beta at zero "
+                "slip of the smallest particle, d = {} m); use integrator = \"exponential\" (stable for any "
+                "step) or a step below {:.4g} s",
+                dt, 4.0 * tau, d_at, 4.0 * tau));
         }
       },
       sc.drag);

@@ -6,8 +6,9 @@
 //               when collisions are on, free flight with exact wall bounces otherwise;
 //   kick(dt/2)  the second half of the forces, with the post-collision velocities.
 // Because the forces act only in the kicks, the flight between collisions is exactly straight,
-// which is what the hard-sphere contact times (PHYSICS.md eq. 7) assume; the splitting is second
-// order in dt for smooth forces (the integrator's header states its own error).
+// which is what the hard-sphere contact times (PHYSICS.md eq. 7) assume. The splitting is second
+// order for forces that do not depend on the velocity; with drag frozen over each kick it is first
+// order (kernels/integrate/exponential.hpp states the error; exact for Stokes drag).
 // A scene with a solved fluid and no particles runs the fluid's loop instead: one SIMPLEC fluid
 // step per time step; a steady fluid marches in pseudo time to its convergence tolerance or to
 // t_end. A scene with both runs the coupled loop, the paper's section 2 step by step:

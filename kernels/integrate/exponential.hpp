@@ -6,8 +6,9 @@
 //   u(dt) = u + (u_f - u) h phi(h) + a dt phi(h),
 // which is exact for beta = 0 (phi(0) = 1, a plain kick) and tends to the terminal velocity
 // u_f + a tau as h -> inf without overflow: stable and bounded for every dt/tau.
-// Error: exact for constant beta; with a slip-dependent beta (frozen at the start of the update)
-// the local error is O(dt^2 d(beta)/dt), so a kick-drift-kick splitting is second order.
+// Error: exact for constant beta (Stokes drag); with a slip-dependent beta (frozen at the start of
+// the update) the local error is O(dt^2 d(beta)/dt), so the global error is first order in dt
+// (measured 1.04 for the velocity with Schiller-Naumann drag: perf/README.md, "Work-precision").
 // Units: SI.  Reference: the exponential Euler / exponential time differencing family,
 // e.g. Hochbruck & Ostermann, Acta Numerica 19 (2010) 209-286.
 #pragma once

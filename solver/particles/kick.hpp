@@ -14,6 +14,8 @@
 #include <cstddef>
 #include <numbers>
 
+#include <omp.h>
+
 #include "kernels/core/simd.hpp"
 #include "kernels/core/vec3.hpp"
 #include "kernels/drag/drag_law.hpp"
@@ -64,11 +66,25 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
   if constexpr (drag::is_null_v<Drag>) {
     // No fluid: a plain kick; nothing else is loaded.
     const double ax = kp.accel.x * h, ay = kp.accel.y * h, az = kp.accel.z * h;
-#pragma omp parallel for schedule(static) if (n > omp_threshold)
-    for (std::size_t i = 0; i < n; ++i) {
-      ux[i] += ax;
-      uy[i] += ay;
-      uz[i] += az;
+    const auto body = [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t i = lo; i < hi; ++i) {
+        ux[i] += ax;
+        uy[i] += ay;
+        uz[i] += az;
+      }
+    };
+    // Branch before the pragma: an `if` clause still enters the OpenMP runtime on every call
+    // (about 1.4 us, 25x the kick of one particle).
+    if (n <= omp_threshold) {
+      body(0, n);
+      return;
+    }
+#pragma omp parallel
+    {
+      // Each thread takes one contiguous share, so its inner loop vectorises like the serial one.
+      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      body(n * t / nt, n * (t + 1) / nt);
     }
   } else {
     const double* dd = s.d.data();
@@ -84,9 +100,7 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
     // Blocks of whole batches per thread keep the SIMD body and a per-thread tail.
     constexpr std::size_t block = 1024;
     const std::size_t nblocks = (n + block - 1) / block;
-#pragma omp parallel for schedule(static) if (nblocks > 1)
-    for (std::size_t b = 0; b < nblocks; ++b) {
-      const std::size_t lo = b * block, hi = std::min(n, lo + block);
+    const auto sweep = [&](std::size_t lo, std::size_t hi) {
       simd::for_each_batch(lo, hi, [&]<class T>(std::size_t i) {
         const T d = simd::load<T>(dd, i);
         const T vfx = local ? simd::load<T>(ufx, i) : T(fluid.u_f.x);
@@ -119,7 +133,14 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
         simd::store<T>(uy, i, ny);
         simd::store<T>(uz, i, nz);
       });
+    };
+    // One block: no OpenMP region at all (see the null-drag branch above).
+    if (nblocks <= 1) {
+      sweep(0, n);
+      return;
     }
+#pragma omp parallel for schedule(static)
+    for (std::size_t b = 0; b < nblocks; ++b) sweep(b * block, std::min(n, (b + 1) * block));
   }
 }
 
