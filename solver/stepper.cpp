@@ -53,10 +53,18 @@ struct FreeDrift {
 /// collision engine or the fluid. One read of the velocities per check.
 void check_finite(const ParticleStore& p, std::uint64_t step, double t) {
   const std::size_t n = p.size();
+  const auto bad = [&](std::size_t i) {
+    return !std::isfinite(p.u[0][i]) || !std::isfinite(p.u[1][i]) || !std::isfinite(p.u[2][i]);
+  };
   std::size_t first = n;
-#pragma omp parallel for schedule(static) reduction(min : first) if (n > omp_threshold)
-  for (std::size_t i = 0; i < n; ++i)
-    if (!std::isfinite(p.u[0][i]) || !std::isfinite(p.u[1][i]) || !std::isfinite(p.u[2][i])) first = std::min(first, i);
+  if (n <= omp_threshold) {   // no OpenMP region for small stores (its entry costs more than the scan)
+    for (std::size_t i = 0; i < n && first == n; ++i)
+      if (bad(i)) first = i;
+  } else {
+#pragma omp parallel for schedule(static) reduction(min : first)
+    for (std::size_t i = 0; i < n; ++i)
+      if (bad(i)) first = std::min(first, i);
+  }
   if (first == n) return;
   throw std::runtime_error(fmt::format(
       "step {} (t = {:.6g} s): particle id {} has a non-finite velocity [{}, {}, {}] m/s: the particle update "
@@ -411,7 +419,6 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
       {
         Phase timer(sum.wall_kick);
         kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
-        cp.accumulate();
         check_finite(p, step, t + k * h);
       }
       {
@@ -427,7 +434,6 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
       {
         Phase timer(sum.wall_kick);
         kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
-        cp.accumulate();
       }
       // The last particle step of a fluid step is sampled after the implicit-drag correction.
       if (k + 1 < sub) records.after_step((step - 1) * sub + k + 1, t + (k + 1) * h, p);

@@ -42,12 +42,9 @@ Coupler::Coupler(const fluid::FluidSolver& fs, const CouplingParams& params, dou
 
 void Coupler::resize(std::size_t n) {
   if (feedback() && j_step_[0].size() != n) {
-    for (int d = 0; d < 3; ++d) {
-      j_kick_[d].assign(n, 0.0);
-      j_step_[d].assign(n, 0.0);
-    }
+    for (int d = 0; d < 3; ++d) j_step_[d].assign(n, 0.0);
+    volume_.assign(n, 0.0);
     if (params_.semi_implicit) {
-      lambda_kick_.assign(n, 0.0);
       lambda_step_.assign(n, 0.0);
       kappa_.assign(n, 0.0);
       kappa_m_.assign(n, 0.0);
@@ -88,7 +85,8 @@ void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
   ensure_weights(s);
   const fluid::FluidFields& f = fs.fields();
   for (int d = 0; d < dim_; ++d) transfer_.interpolate(f.u[d], s.u_f[d]);
-  for (int d = dim_; d < 3; ++d) s.u_f[d].assign(s.size(), 0.0);
+  for (int d = dim_; d < 3; ++d)   // out of the plane: zero, written once (the store keeps it)
+    if (s.u_f[d].size() != s.size()) s.u_f[d].assign(s.size(), 0.0);
   transfer_.interpolate(f.alpha, s.alpha_f);
   if (buoyancy_) {
     // -grad p of the whole pressure: the solved (periodic part of the) pressure and, along
@@ -111,26 +109,9 @@ void Coupler::begin_step() {
 DragImpulseOut Coupler::kick_out() noexcept {
   DragImpulseOut o;
   if (!feedback()) return o;
-  for (int d = 0; d < 3; ++d) o.j[d] = j_kick_[d].data();
-  if (params_.semi_implicit) o.lambda = lambda_kick_.data();
+  for (int d = 0; d < 3; ++d) o.j[d] = j_step_[d].data();
+  if (params_.semi_implicit) o.lambda = lambda_step_.data();
   return o;
-}
-
-void Coupler::accumulate() {
-  if (!feedback()) return;
-  const std::size_t n = j_step_[0].size();
-  for (int d = 0; d < 3; ++d) {
-    double* acc = j_step_[d].data();
-    const double* k = j_kick_[d].data();
-#pragma omp parallel for schedule(static) if (n > omp_threshold)
-    for (std::size_t i = 0; i < n; ++i) acc[i] += k[i];
-  }
-  if (params_.semi_implicit) {
-    double* acc = lambda_step_.data();
-    const double* k = lambda_kick_.data();
-#pragma omp parallel for schedule(static) if (n > omp_threshold)
-    for (std::size_t i = 0; i < n; ++i) acc[i] += k[i];
-  }
 }
 
 LocalAccel Coupler::local_accel() const noexcept {
@@ -154,11 +135,9 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
   dt_ = dt;
 
   // Volume: alpha_f^{n+1}.
-  // The last kick's impulse array is free until the next kick: it holds the particle volumes.
-  std::vector<double>& vol = j_kick_[0];
-  for (std::size_t i = 0; i < n; ++i) vol[i] = sphere_volume(s.d[i]);
+  for (std::size_t i = 0; i < n; ++i) volume_[i] = sphere_volume(s.d[i]);
   std::fill(cell_vol_.begin(), cell_vol_.end(), 0.0);
-  transfer_.deposit(vol.data(), cell_vol_);
+  transfer_.deposit(volume_.data(), cell_vol_);
   std::size_t floored = 0;
   double min_alpha = 1.0;
 #pragma omp parallel for schedule(static) reduction(+ : floored) reduction(min : min_alpha)
@@ -243,10 +222,10 @@ std::size_t Coupler::bytes() const noexcept {
   std::size_t b = transfer_.bytes();
   const auto add = [&](const std::vector<double>& v) { b += v.capacity() * sizeof(double); };
   for (int d = 0; d < 3; ++d) {
-    add(j_kick_[d]); add(j_step_[d]); add(u_old_at_p_[d]); add(scratch_p_[d]); add(accel_[d]);
+    add(j_step_[d]); add(u_old_at_p_[d]); add(scratch_p_[d]); add(accel_[d]);
     add(cell_j_[d]); add(u_old_[d]);
   }
-  add(lambda_kick_); add(lambda_step_); add(kappa_m_); add(kappa_); add(cell_b_); add(cell_vol_);
+  add(volume_); add(lambda_step_); add(kappa_m_); add(kappa_); add(cell_b_); add(cell_vol_);
   return b;
 }
 

@@ -79,10 +79,8 @@ class Coupler {
 
   /// Start of a fluid step: zero the accumulated drag impulses.
   void begin_step();
-  /// Arrays the next kick writes its drag impulse and lambda into (all null for one_way).
+  /// The step's totals, which the kicks add their drag impulse and lambda to (all null for one_way).
   [[nodiscard]] DragImpulseOut kick_out() noexcept;
-  /// Adds what the last kick wrote to the step's totals.
-  void accumulate();
   /// The per-particle pressure-gradient acceleration (null without buoyancy).
   [[nodiscard]] LocalAccel local_accel() const noexcept;
 
@@ -109,8 +107,8 @@ class Coupler {
   Transfer transfer_;
   bool weights_current_ = false;
   // Per particle.
-  std::array<std::vector<double>, 3> j_kick_, j_step_;   ///< impulse of the last kick / of the step
-  std::vector<double> lambda_kick_, lambda_step_, kappa_m_, kappa_;
+  std::array<std::vector<double>, 3> j_step_;   ///< drag impulse of the step
+  std::vector<double> lambda_step_, kappa_m_, kappa_, volume_;
   std::array<std::vector<double>, 3> u_old_at_p_, scratch_p_;
   std::array<std::vector<double>, 3> accel_;             ///< -grad p / rho_p (buoyancy)
   // Per cell.

@@ -40,7 +40,8 @@ struct KickParams {
 /// Optional output of the kick: the momentum each particle received from the drag over the span
 /// [kg m/s] (the fluid receives the opposite; the coupling deposits it), and lambda = beta h / m,
 /// the drag's relaxation exponent over the span [-] (the coupling's implicit coefficient). Null
-/// pointers: not computed. Both are overwritten, not accumulated.
+/// pointers: not computed. Both are added to what the arrays hold, so the kicks of a fluid step
+/// sum into them directly.
 struct DragImpulseOut {
   double* j[3] = {nullptr, nullptr, nullptr};
   double* lambda = nullptr;
@@ -124,11 +125,11 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
           // Drag impulse = m (u_new - u) - m a h: the body forces' impulse is exactly m a h, so
           // the rest (including the drag's response to a during the span) is the drag's.
           const T m = d * d * d / T(six_over_pi_rho);
-          simd::store<T>(out.j[0], i, m * (nx - vx - ax * hx));
-          simd::store<T>(out.j[1], i, m * (ny - vy - ay * hx));
-          simd::store<T>(out.j[2], i, m * (nz - vz - az * hx));
+          simd::store<T>(out.j[0], i, simd::load<T>(out.j[0], i) + m * (nx - vx - ax * hx));
+          simd::store<T>(out.j[1], i, simd::load<T>(out.j[1], i) + m * (ny - vy - ay * hx));
+          simd::store<T>(out.j[2], i, simd::load<T>(out.j[2], i) + m * (nz - vz - az * hx));
         }
-        if (want_lambda) simd::store<T>(out.lambda, i, beta_over_m * hx);
+        if (want_lambda) simd::store<T>(out.lambda, i, simd::load<T>(out.lambda, i) + beta_over_m * hx);
         simd::store<T>(ux, i, nx);
         simd::store<T>(uy, i, ny);
         simd::store<T>(uz, i, nz);
