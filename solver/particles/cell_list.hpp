@@ -50,6 +50,15 @@ class CellList {
   template <class F>
   void for_each_in_stencil(std::size_t i, F&& f) const;
 
+  /// Calls f(c2) for the forward half of the stencil of `cell`: every distinct neighbour cell
+  /// reached by an offset (dx, dy, dz) that is lexicographically positive in (dz, dy, dx), at most
+  /// 13. Each unordered pair of adjacent distinct cells is thus visited exactly once (from the cell
+  /// whose offset to the other is positive; with >= 3 cells on every periodic axis, or 1, the
+  /// offset between two cells is unique), so a scan of the cell itself (slots after s) plus its
+  /// forward cells finds every pair once.
+  template <class F>
+  void for_each_forward_cell(std::uint32_t cell, F&& f) const;
+
   [[nodiscard]] std::size_t size() const noexcept { return cell_of_.size(); }
   [[nodiscard]] std::size_t cell_count() const noexcept { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
   [[nodiscard]] const std::array<int, 3>& dims() const noexcept { return dims_; }
@@ -162,6 +171,39 @@ void CellList::visit_stencil_cells(std::uint32_t cell, F&& f) const {
       const std::uint32_t base = (static_cast<std::uint32_t>(z) * static_cast<std::uint32_t>(dims_[1]) +
                                   static_cast<std::uint32_t>(y)) * static_cast<std::uint32_t>(dims_[0]);
       for (int dx = lo[0]; dx <= hi[0]; ++dx) {
+        int x = cx + dx;
+        if (x < 0) x += dims_[0]; else if (x >= dims_[0]) x -= dims_[0];
+        f(base + static_cast<std::uint32_t>(x));
+      }
+    }
+  }
+}
+
+template <class F>
+void CellList::for_each_forward_cell(std::uint32_t cell, F&& f) const {
+  const int cx = static_cast<int>(cell % static_cast<std::uint32_t>(dims_[0]));
+  const int cy = static_cast<int>((cell / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+  const int cz = static_cast<int>(cell / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
+  const int c3[3] = {cx, cy, cz};
+  int lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    if (dims_[k] == 1) { lo[k] = hi[k] = 0; continue; }
+    lo[k] = -1;
+    hi[k] = 1;
+    if (!dom_.periodic(k)) {  // walls: no wrap, clip at the box
+      if (c3[k] == 0) lo[k] = 0;
+      if (c3[k] == dims_[k] - 1) hi[k] = 0;
+    }
+  }
+  for (int dz = std::max(lo[2], 0); dz <= hi[2]; ++dz) {
+    int z = cz + dz;
+    if (z >= dims_[2]) z -= dims_[2];
+    for (int dy = dz > 0 ? lo[1] : std::max(lo[1], 0); dy <= hi[1]; ++dy) {
+      int y = cy + dy;
+      if (y < 0) y += dims_[1]; else if (y >= dims_[1]) y -= dims_[1];
+      const std::uint32_t base = (static_cast<std::uint32_t>(z) * static_cast<std::uint32_t>(dims_[1]) +
+                                  static_cast<std::uint32_t>(y)) * static_cast<std::uint32_t>(dims_[0]);
+      for (int dx = (dz > 0 || dy > 0) ? lo[0] : 1; dx <= hi[0]; ++dx) {
         int x = cx + dx;
         if (x < 0) x += dims_[0]; else if (x >= dims_[0]) x -= dims_[0];
         f(base + static_cast<std::uint32_t>(x));

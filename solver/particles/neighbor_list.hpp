@@ -1,12 +1,15 @@
 // NeighborList: a Verlet list of all particle pairs closer than a skin S (gap = |r| - R_i - R_j < S,
 // minimum image), stored as compressed rows (CSR). Every pair appears in both rows, and
 // half_begin(i) marks the first neighbour j > i of row i, so a loop over the half rows visits every
-// pair exactly once. A row is [neighbours < i][neighbours > i], each part in the
-// order of the cell stencil (not sorted; the same for any number of threads).
+// pair exactly once. A row is [neighbours < i][neighbours > i], each part in the order in which
+// the pair search met the pairs (not sorted; the same for any number of threads).
 //
-// Built from a CellList with reach 2 R_max + S (27-cell stencil) in one pass: fixed chunks of cell
-// order, each with its own buffer, then a prefix sum and a copy into the rows. The rows do not
-// depend on the number of threads. Rebuilding is the caller's decision; the usual
+// Built from a CellList with reach 2 R_max + S. The search visits every pair once: each cell
+// against itself (later slots) and its forward half stencil (13 cells), in chunks of consecutive
+// cells, each with its own pair buffer and counts; then a prefix sum and a stable scatter of both
+// entries of every pair (which also gives each entry its mirror). Half the distance tests of a
+// 27-cell scan per particle and no search for the mirrors. The rows do not depend on the number
+// of threads. Rebuilding is the caller's decision; the usual
 // rule (the collision engine's) is: the list built at positions x^B holds every pair with
 // gap(t) < s_i + s_j as long as |x_i(t) - x_i^B| + s_i <= S / 2 for every particle.
 // Units: m.
@@ -47,8 +50,9 @@ class NeighborList {
  private:
   double skin_ = 0.0;
   CellList cells_;
-  std::vector<std::uint32_t> start_, half_, nbr_, len_, mirror_;
-  std::vector<std::vector<std::uint32_t>> bufs_;
+  std::vector<std::uint32_t> start_, half_, nbr_, mirror_;
+  std::vector<std::uint32_t> cnt_;                 // per-chunk neighbour counts, then write cursors
+  std::vector<std::vector<std::uint64_t>> bufs_;   // per-chunk pairs (lo << 32 | hi)
 };
 
 template <class Pos, class Rad>
@@ -58,60 +62,93 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
   for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, static_cast<double>(rad(i)));
   start_.assign(n + 1, 0u);
   half_.resize(n);
-  len_.resize(n);
   if (n == 0) {
     nbr_.clear();
+    mirror_.clear();
     return;
   }
   cells_.build(dom, n, 2.0 * rmax + skin, pos, rad);
   const std::uint32_t* order = cells_.order().data();
-  const int nchunks = parallel ? std::max(1, omp_get_max_threads()) : 1;
-  if (static_cast<int>(bufs_.size()) < nchunks) bufs_.resize(static_cast<std::size_t>(nchunks));
-  auto chunk_begin = [n, nchunks](int c) { return n * static_cast<std::size_t>(c) / static_cast<std::size_t>(nchunks); };
+  const std::uint32_t* cstart = cells_.cell_start().data();
+  const CellList::Packed* packed = cells_.packed().data();
+  const std::size_t ncell = cells_.cell_count();
+  // At most 8 chunks: the per-chunk counts take 8 n bytes per chunk.
+  const int nchunks = parallel ? std::clamp(omp_get_max_threads(), 1, 8) : 1;
+  const std::size_t nc = static_cast<std::size_t>(nchunks);
+  if (bufs_.size() < nc) bufs_.resize(nc);
+  // Chunks are contiguous ranges of cells, so the concatenated pair sequence is the same for any
+  // number of chunks.
+  auto cell_begin = [ncell, nc](std::size_t c) { return ncell * c / nc; };
+  // Per-chunk counts of lower (j < i) and upper (j > i) neighbours of every particle.
+  cnt_.assign(2 * nc * n, 0u);
+  // Pass 1: every pair once (own cell: later slots; forward half of the stencil: all slots), as
+  // (lo, hi) with lo < hi, and the chunk's counts.
 #pragma omp parallel for schedule(static, 1) if (nchunks > 1)
-  for (int c = 0; c < nchunks; ++c) {
-    std::vector<std::uint32_t>& buf = bufs_[static_cast<std::size_t>(c)];
+  for (std::size_t c = 0; c < nc; ++c) {
+    std::vector<std::uint64_t>& buf = bufs_[c];
     buf.clear();
-    for (std::size_t s = chunk_begin(c); s < chunk_begin(c + 1); ++s) {
-      const std::uint32_t i = order[s];
-      const std::size_t k0 = buf.size();
-      cells_.for_each_candidate(i, skin, [&buf](std::size_t j) { buf.push_back(static_cast<std::uint32_t>(j)); });
-      len_[i] = static_cast<std::uint32_t>(buf.size() - k0);
+    std::uint32_t* low = cnt_.data() + 2 * c * n;
+    std::uint32_t* up = low + n;
+    auto add = [&](std::uint32_t a, std::uint32_t b) {
+      const std::uint32_t lo = std::min(a, b), hi = std::max(a, b);
+      buf.push_back(static_cast<std::uint64_t>(lo) << 32 | hi);
+      ++up[lo];
+      ++low[hi];
+    };
+    for (std::size_t cell = cell_begin(c); cell < cell_begin(c + 1); ++cell) {
+      const std::uint32_t s0 = cstart[cell], s1 = cstart[cell + 1];
+      for (std::uint32_t s = s0; s < s1; ++s) {
+        const CellList::Packed pi = packed[s];
+        const std::uint32_t i = order[s];
+        auto scan = [&](std::uint32_t b, std::uint32_t e) {
+          for (std::uint32_t s2 = b; s2 < e; ++s2) {
+            const CellList::Packed& pj = packed[s2];
+            const Vec3d r = dom.separation(pj.x, pi.x);
+            const double cut = pi.r + pj.r + skin;
+            if (norm2(r) < cut * cut) add(i, order[s2]);
+          }
+        };
+        scan(s + 1, s1);
+        cells_.for_each_forward_cell(static_cast<std::uint32_t>(cell),
+                                     [&](std::uint32_t c2) { scan(cstart[c2], cstart[c2 + 1]); });
+      }
     }
   }
-  for (std::size_t i = 0; i < n; ++i) start_[i + 1] = start_[i] + len_[i];
-  nbr_.resize(start_[n]);
-  // Copy each row as [neighbours < i][neighbours > i], both in stencil order: the row is written by
-  // the one chunk that owns i, in an order fixed by the cell grid, so it does not depend on the
-  // number of chunks (no sort needed).
+  // Row layout [lower part][upper part]; inside each part chunk c's entries follow chunk c-1's
+  // (a stable counting sort of the pair sequence, as in CellList), so rows do not depend on the
+  // number of chunks. cnt_ becomes the chunks' write cursors.
+  std::uint32_t run = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    start_[i] = run;
+    for (std::size_t c = 0; c < nc; ++c) {
+      std::uint32_t& v = cnt_[2 * c * n + i];
+      const std::uint32_t k = v;
+      v = run;
+      run += k;
+    }
+    half_[i] = run;
+    for (std::size_t c = 0; c < nc; ++c) {
+      std::uint32_t& v = cnt_[2 * c * n + n + i];
+      const std::uint32_t k = v;
+      v = run;
+      run += k;
+    }
+  }
+  start_[n] = run;
+  nbr_.resize(run);
+  mirror_.resize(run);
+  // Pass 2: scatter; both entries of a pair are written here, so each knows its mirror.
 #pragma omp parallel for schedule(static, 1) if (nchunks > 1)
-  for (int c = 0; c < nchunks; ++c) {
-    const std::uint32_t* src = bufs_[static_cast<std::size_t>(c)].data();
-    for (std::size_t s = chunk_begin(c); s < chunk_begin(c + 1); ++s) {
-      const std::uint32_t i = order[s];
-      std::uint32_t* dst = nbr_.data() + start_[i];
-      const std::uint32_t len = len_[i];
-      std::uint32_t h = 0;
-      for (std::uint32_t k = 0; k < len; ++k) h += src[k] < i;
-      std::uint32_t a = 0, b = h;
-      for (std::uint32_t k = 0; k < len; ++k) dst[src[k] < i ? a++ : b++] = src[k];
-      half_[i] = start_[i] + h;
-      src += len;
-    }
-  }
-  // Mirrors: for each lower entry (j < i in row i) the position f of i in row j's upper part, and
-  // back (each upper entry has exactly one lower partner, so each is written once).
-  mirror_.resize(nbr_.size());
-  const std::ptrdiff_t nn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) if (nchunks > 1)
-  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
-    const std::uint32_t i = static_cast<std::uint32_t>(ii);
-    for (std::uint32_t e = start_[i]; e < half_[i]; ++e) {
-      const std::uint32_t j = nbr_[e];
-      std::uint32_t f = half_[j];
-      while (nbr_[f] != i) ++f;  // present: the list is symmetric
-      mirror_[e] = f;
-      mirror_[f] = e;
+  for (std::size_t c = 0; c < nc; ++c) {
+    std::uint32_t* low = cnt_.data() + 2 * c * n;
+    std::uint32_t* up = low + n;
+    for (const std::uint64_t pr : bufs_[c]) {
+      const std::uint32_t lo = static_cast<std::uint32_t>(pr >> 32), hi = static_cast<std::uint32_t>(pr);
+      const std::uint32_t eu = up[lo]++, el = low[hi]++;
+      nbr_[eu] = hi;
+      nbr_[el] = lo;
+      mirror_[eu] = el;
+      mirror_[el] = eu;
     }
   }
 }
