@@ -49,15 +49,16 @@ struct DragImpulseOut {
 
 /// Optional per-particle acceleration added to KickParams::accel [m/s^2] (the pressure-gradient
 /// force -grad p / rho_p of a solved fluid). Null pointers: none.
-/// pressure_drag: the part of the pressure-gradient force that balances the drag on the fluid,
-/// (1 - alpha_f) / alpha_f times the particle's drag, is taken implicitly with the drag (the
-/// coupler's a[] then holds the rest): the drag coefficient is divided by alpha_f, and the impulse
-/// written to DragImpulseOut::j is the drag's own share, alpha_f times the total (lambda is the
-/// total's, the particle's sensitivity to u_f). coupler.hpp says why (a lagged feedback with gain
-/// (1 - alpha_f) / alpha_f, unstable in beds above solid fraction 0.5).
+/// drag_share (per particle, in (0, 1]; null: none): the part of the pressure-gradient force that
+/// balances the drag on the fluid, (1/share - 1) times the particle's drag, is taken implicitly
+/// with the drag (the coupler's a[] then holds the rest; share = alpha_f frozen over the fluid
+/// step): the drag coefficient is divided by share, and the impulse written to DragImpulseOut::j
+/// is the drag's own part, share times the total (lambda is the total's, the particle's
+/// sensitivity to u_f). coupler.hpp says why (a lagged feedback with gain (1 - alpha_f) / alpha_f,
+/// unstable in beds above solid fraction 0.5).
 struct LocalAccel {
   const double* a[3] = {nullptr, nullptr, nullptr};
-  bool pressure_drag = false;
+  const double* drag_share = nullptr;
 };
 
 /// Below this many particles a plain kick runs on one thread: starting a thread team costs more
@@ -105,7 +106,7 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
     const bool want_j = out.j[0] != nullptr;
     const bool want_lambda = out.lambda != nullptr;
     const bool has_extra = extra.a[0] != nullptr;
-    const bool pressure_drag = extra.pressure_drag && local;
+    const double* share = extra.drag_share;
     // Blocks of whole batches per thread keep the SIMD body and a per-thread tail.
     constexpr std::size_t block = 1024;
     const std::size_t nblocks = (n + block - 1) / block;
@@ -121,8 +122,8 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
         using std::sqrt; using xsimd::sqrt;
         const T slip = sqrt(sx * sx + sy * sy + sz * sz);
         const T beta = drag.beta(slip, alpha, T(fluid.rho_f), T(fluid.mu_f), d);
-        const T beta_over_m = pressure_drag ? beta * T(six_over_pi_rho) / (d * d * d * alpha)
-                                            : beta * T(six_over_pi_rho) / (d * d * d);
+        const T beta_over_m = share ? beta * T(six_over_pi_rho) / (d * d * d * simd::load<T>(share, i))
+                                    : beta * T(six_over_pi_rho) / (d * d * d);
         const T hx = T(h);
         const T ax = has_extra ? T(kp.accel.x) + simd::load<T>(extra.a[0], i) : T(kp.accel.x);
         const T ay = has_extra ? T(kp.accel.y) + simd::load<T>(extra.a[1], i) : T(kp.accel.y);
@@ -133,8 +134,8 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
         if (want_j) {
           // Drag impulse = m (u_new - u) - m a h: the body forces' impulse is exactly m a h, so
           // the rest (including the drag's response to a during the span) is the drag's; with
-          // pressure_drag the drag's own share of it is alpha_f (the rest is the pressure's).
-          const T m = pressure_drag ? alpha * (d * d * d / T(six_over_pi_rho)) : d * d * d / T(six_over_pi_rho);
+          // drag_share the drag's own part of it is share times that (the rest is the pressure's).
+          const T m = share ? simd::load<T>(share, i) * (d * d * d / T(six_over_pi_rho)) : d * d * d / T(six_over_pi_rho);
           simd::store<T>(out.j[0], i, simd::load<T>(out.j[0], i) + m * (nx - vx - ax * hx));
           simd::store<T>(out.j[1], i, simd::load<T>(out.j[1], i) + m * (ny - vy - ay * hx));
           simd::store<T>(out.j[2], i, simd::load<T>(out.j[2], i) + m * (nz - vz - az * hx));
