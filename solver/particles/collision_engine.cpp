@@ -6,7 +6,6 @@
 #include "solver/particles/collision_engine.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -43,33 +42,6 @@ inline bool before(double t, std::uint32_t lo, std::uint32_t hi, const E& b) noe
   if (t != b.t) return t < b.t;
   if (lo != b.lo) return lo < b.lo;
   return hi < b.hi;
-}
-
-// Lock-free union-find on a parent array in which parent[a] <= a always holds. find() halves the
-// path (a non-root's parent only ever moves to one of its ancestors, so concurrent halving is
-// safe); unite() links the larger root under the smaller with a CAS that fails if that root got
-// linked meanwhile. The root of a component is therefore its smallest index.
-inline std::uint32_t uf_find(std::uint32_t* parent, std::uint32_t a) noexcept {
-  for (;;) {
-    std::atomic_ref<std::uint32_t> pa(parent[a]);
-    const std::uint32_t p = pa.load(std::memory_order_relaxed);
-    if (p == a) return a;
-    const std::uint32_t g = std::atomic_ref<std::uint32_t>(parent[p]).load(std::memory_order_relaxed);
-    if (g != p) pa.store(g, std::memory_order_relaxed);
-    a = g;
-  }
-}
-
-inline void uf_unite(std::uint32_t* parent, std::uint32_t a, std::uint32_t b) noexcept {
-  for (;;) {
-    a = uf_find(parent, a);
-    b = uf_find(parent, b);
-    if (a == b) return;
-    if (a > b) std::swap(a, b);
-    std::uint32_t expected = b;
-    if (std::atomic_ref<std::uint32_t>(parent[b]).compare_exchange_weak(expected, a, std::memory_order_relaxed))
-      return;
-  }
 }
 
 class Stopwatch {
@@ -133,7 +105,12 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   saved_last_.resize(n_);
   saved_t_last_.resize(n_);
   parent_.resize(n_);
-  multi_.resize(n_);
+  emark_.resize(n_, 0u);
+  rmark_.resize(n_, 0u);
+  deg_.resize(n_);
+  abeg_.resize(n_);
+  aend_.resize(n_);
+  cpack_.resize(n_);
   flag_.resize(n_, 0);
   attempt_.resize(n_, 0u);
   cstats_.resize(n_);
@@ -192,10 +169,10 @@ double CollisionEngine::pair_time(std::uint32_t a, std::uint32_t b) const noexce
 void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc, double t1) {
   Event best{kInf, kNone, kNone, p, kNone, count_[p], 0u};
   const std::uint32_t lp = last_[p];
-  const std::uint32_t* nb = nl_.data();
-  const std::uint8_t* edge = edge_.data();
-  for (std::uint32_t e = nl_.begin(p), end = nl_.end(p); e < end; ++e) {
-    if (!edge[e]) continue;  // not an edge: cannot touch (header)
+  // Edges only: any other pair cannot touch (header).
+  const std::uint32_t* nb = adj_.data();
+  const bool has = emark_[p] == estamp_;
+  for (std::uint32_t e = has ? abeg_[p] : 0u, end = has ? aend_[p] : 0u; e < end; ++e) {
     const std::uint32_t q = nb[e];
     if (lp == q && last_[q] == p) continue;  // just collided with each other: receding
     const std::uint32_t lo = std::min(p, q), hi = std::max(p, q);
@@ -231,17 +208,20 @@ void CollisionEngine::restore(std::uint32_t p) {
 
 void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1) {
   // Members: breadth-first search from the root along the edges (the cluster is connected by them).
+  // A member that an earlier attempt in this sub-interval moved (this cluster's, or one of the
+  // clusters merged into it) is restored to t_k first.
   std::vector<std::uint32_t>& mem = sc.members;
   mem.clear();
   mem.push_back(r);
   visit_[r] = vstamp_;
-  const std::uint32_t* nb = nl_.data();
-  const std::uint8_t* edge = edge_.data();
+  const std::uint32_t* nb = adj_.data();
   for (std::size_t k = 0; k < mem.size(); ++k) {
     const std::uint32_t p = mem[k];
-    for (std::uint32_t e = nl_.begin(p), end = nl_.end(p); e < end; ++e) {
+    if (touched_[p] == stamp_) restore(p);
+    if (emark_[p] != estamp_) continue;  // no edge
+    for (std::uint32_t e = abeg_[p], end = aend_[p]; e < end; ++e) {
       const std::uint32_t q = nb[e];
-      if (edge[e] && visit_[q] != vstamp_) {
+      if (visit_[q] != vstamp_) {
         visit_[q] = vstamp_;
         mem.push_back(q);
       }
@@ -420,57 +400,165 @@ void CollisionEngine::rebuild_list(double bmax) {
 }
 
 void CollisionEngine::link_edges() {
-  // parent_ = identity and multi_ = 0 on entry. Edge: gap(t_k) < b_i + b_j + 2 eps, positions at t_k.
-  std::uint32_t* parent = parent_.data();
+  // Edge: gap(t_k) < b_i + b_j + 2 eps, positions at t_k (cpack_: x_i(t_k), R_i + b_i, filled by
+  // prepare). Each thread collects the edges of its static block of rows; the blocks are
+  // contiguous and in thread order, so the concatenation is in row order for any thread count.
+  // Wall candidates: particles that could reach a plane within the sub-interval (gap < b + 2 eps;
+  // a particle without an event flies straight and moves at most h |u| <= b).
   const std::uint32_t* nb = nl_.data();
+  const Packed* cp = cpack_.data();
   const double eps2 = 2.0 * eps_;
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
-  edge_.resize(nl_.entries());
-  std::size_t edges = 0;
-#pragma omp parallel for schedule(static) reduction(+ : edges) if (par_)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const std::uint32_t i = static_cast<std::uint32_t>(ii);
-    const Vec3d xi = body_[i].x;
-    const double ci = body_[i].r + bound_[i] + eps2;
-    for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
-      const std::uint32_t q = nb[e];
-      const double cut = ci + body_[q].r + bound_[q];
-      const bool edge = norm2(dom_.separation(body_[q].x, xi)) < cut * cut;
-      edge_[e] = edge;
-      edge_[nl_.mirror(e)] = edge;  // the pair's entry in row q: this thread is its only writer
-      if (edge) {
-        uf_unite(parent, i, q);
-        ++edges;
+  const std::size_t nw = planes_.size();
+  for (Scratch& sc : scratch_) {
+    sc.edges.clear();
+    sc.wallc.clear();
+  }
+#pragma omp parallel if (par_)
+  {
+    Scratch& sc = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+      const std::uint32_t i = static_cast<std::uint32_t>(ii);
+      const Vec3d xi = cp[i].x;
+      const double ci = cp[i].c + eps2;
+      for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
+        const std::uint32_t q = nb[e];
+        const double cut = ci + cp[q].c;
+        if (norm2(dom_.separation(cp[q].x, xi)) < cut * cut)
+          sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
+      }
+      if (nw) {
+        const double reach = bound_[i] + eps2;
+        const double ri = body_[i].r;
+        for (std::size_t w = 0; w < nw; ++w) {
+          const WallPlane& pl = planes_[w];
+          if (dot(pl.normal, xi) - pl.offset - ri < reach) {
+            sc.wallc.push_back(i);
+            break;
+          }
+        }
       }
     }
   }
-  prof_.edges += edges;
+  epairs_.clear();
+  wallc_.clear();
+  for (std::size_t t = 0; t < scratch_.size(); ++t) {
+    epairs_.insert(epairs_.end(), scratch_[t].edges.begin(), scratch_[t].edges.end());
+    wallc_.insert(wallc_.end(), scratch_[t].wallc.begin(), scratch_[t].wallc.end());
+  }
+  prof_.edges += epairs_.size();
 }
 
 std::size_t CollisionEngine::label_clusters() {
-  // Flatten the forest (parent_[i] = root) and mark roots of clusters with more than one member.
+  // The edge graph of epairs_ as adjacency rows (abeg_, aend_, adj_) of the particles that have
+  // an edge (emark_ == estamp_), its connected components by union-find (root = smallest index:
+  // the larger root is linked under the smaller), and the clusters to process: every component,
+  // and every wall candidate without an edge. O(edges), serial: far fewer edges than particles.
+  ++estamp_;
+  involved_.clear();
   std::uint32_t* parent = parent_.data();
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
-#pragma omp parallel for schedule(static) if (par_)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const std::uint32_t i = static_cast<std::uint32_t>(ii);
-    const std::uint32_t root = uf_find(parent, i);
-    std::atomic_ref<std::uint32_t>(parent[i]).store(root, std::memory_order_relaxed);
-    if (root != i) {
-      std::atomic_ref<std::uint8_t>(multi_[root]).store(1, std::memory_order_relaxed);
-      std::atomic_ref<std::uint32_t>(csize_[root]).fetch_add(1, std::memory_order_relaxed);
+  auto find = [parent](std::uint32_t a) {
+    while (parent[a] != a) {
+      parent[a] = parent[parent[a]];
+      a = parent[a];
+    }
+    return a;
+  };
+  for (const std::uint64_t pr : epairs_) {
+    const std::uint32_t ab[2] = {static_cast<std::uint32_t>(pr >> 32), static_cast<std::uint32_t>(pr)};
+    for (const std::uint32_t p : ab) {
+      if (emark_[p] != estamp_) {
+        emark_[p] = estamp_;
+        deg_[p] = 0;
+        parent[p] = p;
+        csize_[p] = 0;
+        involved_.push_back(p);
+      }
+      ++deg_[p];
+    }
+    std::uint32_t ra = find(ab[0]), rb = find(ab[1]);
+    if (ra != rb) {
+      if (ra > rb) std::swap(ra, rb);
+      parent[rb] = ra;
     }
   }
-  // Clusters to process, in index order: every multi-member cluster, and with walls every particle.
+  std::uint32_t run = 0;
+  for (const std::uint32_t p : involved_) {
+    abeg_[p] = run;
+    aend_[p] = run;
+    run += deg_[p];
+  }
+  adj_.resize(run);
+  for (const std::uint64_t pr : epairs_) {
+    const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), b = static_cast<std::uint32_t>(pr);
+    adj_[aend_[a]++] = b;
+    adj_[aend_[b]++] = a;
+  }
   roots_.clear();
-  const bool all = !planes_.empty();
   std::uint32_t largest = 0;
-  for (std::uint32_t i = 0; i < n_; ++i)
-    if (parent_[i] == i && (all || multi_[i])) {
-      roots_.push_back(i);
-      largest = std::max(largest, csize_[i]);
+  for (const std::uint32_t p : involved_) {
+    const std::uint32_t root = find(p);
+    parent[p] = root;
+    ++csize_[root];
+  }
+  for (const std::uint32_t p : involved_)
+    if (parent[p] == p) {
+      roots_.push_back(p);
+      rmark_[p] = estamp_;
+      largest = std::max(largest, csize_[p]);
     }
-  return static_cast<std::size_t>(largest) + 1;
+  for (const std::uint32_t p : wallc_)
+    if (emark_[p] != estamp_) {
+      roots_.push_back(p);
+      rmark_[p] = estamp_;
+    }
+  // roots_ is in an order fixed by the data (edge order, then wall candidates); the processing
+  // order does not matter anyway (independent clusters).
+  return std::max<std::size_t>(largest, 1);
+}
+
+std::uint32_t CollisionEngine::root_of(std::uint32_t p) {
+  if (emark_[p] != estamp_) return p;  // no edge: its own cluster
+  std::uint32_t* parent = parent_.data();
+  while (parent[p] != p) {
+    parent[p] = parent[parent[p]];
+    p = parent[p];
+  }
+  return p;
+}
+
+void CollisionEngine::add_edges(std::size_t from) {
+  // Edges epairs_[from, end) into the graph of label_clusters (serial): a row that grows is moved
+  // to the end of adj_ first (its old place is left unused), the components are united (smaller
+  // root on top, as there).
+  auto append = [this](std::uint32_t p, std::uint32_t q) {
+    if (emark_[p] != estamp_) {
+      emark_[p] = estamp_;
+      parent_[p] = p;
+      abeg_[p] = aend_[p] = static_cast<std::uint32_t>(adj_.size());
+    }
+    if (aend_[p] != adj_.size()) {
+      const std::uint32_t b = abeg_[p], e = aend_[p];
+      abeg_[p] = static_cast<std::uint32_t>(adj_.size());
+      for (std::uint32_t k = b; k < e; ++k) {
+        const std::uint32_t v = adj_[k];
+        adj_.push_back(v);
+      }
+    }
+    adj_.push_back(q);
+    aend_[p] = static_cast<std::uint32_t>(adj_.size());
+  };
+  for (std::size_t k = from; k < epairs_.size(); ++k) {
+    const std::uint32_t a = static_cast<std::uint32_t>(epairs_[k] >> 32), b = static_cast<std::uint32_t>(epairs_[k]);
+    append(a, b);
+    append(b, a);
+    std::uint32_t ra = root_of(a), rb = root_of(b);
+    if (ra != rb) {
+      if (ra > rb) std::swap(ra, rb);
+      parent_[rb] = ra;
+    }
+  }
 }
 
 double CollisionEngine::max_overlap() const {
@@ -587,9 +675,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         const Body& b = body_[i];
         const double bi = h * std::max(lo, norm(b.u) + add);
         bound_[i] = bi;
-        parent_[i] = static_cast<std::uint32_t>(i);
-        multi_[i] = 0;
-        csize_[i] = 0;
+        cpack_[i] = Packed{b.x, b.r + bi};
         bm = std::max(bm, bi);
         if (have) {
           const double ri = norm(dom_.separation(b.x, x_build_[i])) + bi + eps2;
@@ -679,7 +765,8 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             if (check + r_top > nl_.skin()) global = true;
           }
         if (global) break;
-        std::uint32_t* parent = parent_.data();
+        // New edges of the violators at their raised bounds (those not yet in the graph).
+        const std::size_t first_new = epairs_.size();
         for (Scratch& sc : scratch_)
           for (const Violation& v : sc.violations) {
             const std::uint32_t p = v.p;
@@ -688,31 +775,25 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             for (std::uint32_t e = nl_.begin(p), end = nl_.end(p); e < end; ++e) {
               const std::uint32_t q = nl_.at(e);
               const double cut = cp + body_[q].r + bound_[q];
-              if (norm2(dom_.separation(start_x(q), xp)) < cut * cut) {
-                uf_unite(parent, p, q);
-                edge_[e] = 1;
-                edge_[nl_.mirror(e)] = 1;
-              }
+              if (!(norm2(dom_.separation(start_x(q), xp)) < cut * cut)) continue;
+              bool known = false;
+              if (emark_[p] == estamp_)
+                for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
+              if (!known) epairs_.push_back(static_cast<std::uint64_t>(std::min(p, q)) << 32 | std::max(p, q));
             }
           }
-        // Re-flatten; clusters whose label changed or that failed are redone, after restoring
-        // every member that an earlier attempt moved.
-#pragma omp parallel for schedule(static) if (par_)
-        for (std::ptrdiff_t i = 0; i < n; ++i) {
-          const std::uint32_t root = uf_find(parent, static_cast<std::uint32_t>(i));
-          std::atomic_ref<std::uint32_t>(parent[i]).store(root, std::memory_order_relaxed);
-        }
-        for (std::uint32_t& r : redo_) r = parent_[r];
+        // Merge them into the graph; the failed clusters (under their new roots, which cover the
+        // clusters merged into them) are redone; process_cluster restores members an earlier
+        // attempt moved. Roots merged away are dropped from roots_ at the commit.
+        add_edges(first_new);
+        for (std::uint32_t& r : redo_) r = root_of(r);
         std::sort(redo_.begin(), redo_.end());
         redo_.erase(std::unique(redo_.begin(), redo_.end()), redo_.end());
-        for (const std::uint32_t r : redo_) flag_[r] = 1;
-#pragma omp parallel for schedule(static) if (par_)
-        for (std::ptrdiff_t i = 0; i < n; ++i)
-          if (flag_[parent_[i]] && touched_[i] == stamp_) restore(static_cast<std::uint32_t>(i));
-        for (const std::uint32_t r : redo_) flag_[r] = 0;
-        for (std::uint32_t& r : roots_) r = parent_[r];
-        std::sort(roots_.begin(), roots_.end());
-        roots_.erase(std::unique(roots_.begin(), roots_.end()), roots_.end());
+        for (const std::uint32_t r : redo_)
+          if (rmark_[r] != estamp_) {
+            rmark_[r] = estamp_;
+            roots_.push_back(r);
+          }
         ++vstamp_;
         process_all(redo_, t0, t1);
         prof_.processed_clusters += redo_.size();
@@ -733,19 +814,16 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         ++prof_.global_restarts;
         ++stamp_;
         double bmax = 0.0;
-        for (std::uint32_t i = 0; i < n_; ++i) {
-          parent_[i] = i;
-          multi_[i] = 0;
-          csize_[i] = 0;
-          bmax = std::max(bmax, bound_[i]);
-        }
+        for (std::uint32_t i = 0; i < n_; ++i) bmax = std::max(bmax, bound_[i]);
         prep = {kInf, bmax};
         r_top = kInf;
         continue;
       }
       break;
     }
-    // Commit: the final clusters' statistics and logs.
+    // Commit: the final clusters' statistics and logs (roots merged into others are gone).
+    roots_.erase(std::remove_if(roots_.begin(), roots_.end(), [this](std::uint32_t r) { return root_of(r) != r; }),
+                 roots_.end());
     std::size_t largest = 1;
     for (const Scratch& sc : scratch_) largest = std::max(largest, sc.largest);
     for (Scratch& sc : scratch_) sc.largest = 0;

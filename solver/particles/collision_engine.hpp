@@ -40,9 +40,14 @@
 //    touch (same argument); nor can a pair of one cluster that is not an edge (same argument, as
 //    both members keep their bounds or the cluster is redone), so events are predicted, and
 //    members found, along the edges only.
-//  * Union-find for the clusters: lock-free, the larger root linked under the smaller with a
-//    compare-and-swap, so every component's root is its smallest index whatever the thread
-//    interleaving (labels are thread-count independent).
+//  * Edge graph: the edge filter runs in parallel over the list's half rows and collects the
+//    edges (in row order for any thread count); the graph is then built serially in O(edges)
+//    (far fewer edges than particles): adjacency rows for the particles that have an edge, and
+//    union-find with the larger root linked under the smaller, so every component's root is its
+//    smallest index. Clusters: every component; with walls also every particle within b + 2 eps of
+//    a plane (one without an event flies straight and moves at most h |u| <= b, so a particle
+//    farther away and without an edge has nothing to do). A local restart adds the violators' new
+//    edges to the graph incrementally (rows that grow move to the end of the adjacency array).
 //  * Event queue: one live prediction per particle (its earliest event among its candidates and
 //    the walls), invalidated by per-particle event counters; a popped prediction whose partner
 //    has changed is re-predicted (the classic scheme for exact event-driven hard spheres).
@@ -235,8 +240,14 @@ class CollisionEngine {
     std::uint32_t pp = 0, wall = 0, tc = 0;
     std::size_t events = 0;
   };
+  struct Packed {
+    Vec3d x;   // position at the sub-interval start t_k
+    double c;  // radius + displacement bound
+  };
   struct alignas(64) Scratch {
     std::vector<Event> heap;
+    std::vector<std::uint64_t> edges;  // link_edges: this thread's edges (lo << 32 | hi)
+    std::vector<std::uint32_t> wallc;  // link_edges: this thread's wall candidates
     std::vector<std::uint32_t> members, failed;
     std::vector<Violation> violations;
     std::vector<TaggedImpact> impacts;
@@ -258,6 +269,10 @@ class CollisionEngine {
   [[nodiscard]] double pair_time(std::uint32_t a, std::uint32_t b) const noexcept;
   void restore(std::uint32_t p);
   [[nodiscard]] double max_overlap() const;
+  /// Cluster label of p in the current edge graph (a particle without an edge is its own
+  /// cluster); compresses the path (serial phases only).
+  std::uint32_t root_of(std::uint32_t p);
+  void add_edges(std::size_t from);
   [[nodiscard]] Vec3d start_x(std::uint32_t p) const noexcept {
     return touched_[p] == stamp_ ? saved_body_[p].x : body_[p].x;
   }
@@ -294,9 +309,15 @@ class CollisionEngine {
   std::vector<Vec3d> x_build_;          // positions at the last list build
   std::vector<Vec3d> x_end_;            // positions returned by the last drift (list reuse check)
   std::vector<double> r_end_;
-  std::vector<std::uint32_t> parent_;   // union-find forest; flattened: the cluster label (root)
-  std::vector<std::uint8_t> multi_, flag_;
-  std::vector<std::uint8_t> edge_;      // per list entry (both of a pair): an edge this sub-interval
+  // Edge graph of the sub-interval (rebuilt by label_clusters): the edges (lo << 32 | hi), the
+  // particles that have one (emark_ == estamp_) with their adjacency rows [abeg_, aend_) of adj_,
+  // and, for those, the union-find forest parent_ (flattened: the cluster label, the smallest index).
+  std::vector<std::uint64_t> epairs_;
+  std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_, involved_, wallc_;
+  std::uint32_t estamp_ = 0;
+  std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
+  std::vector<std::uint32_t> parent_;
+  std::vector<std::uint8_t> flag_;
   std::vector<std::uint32_t> roots_, redo_, attempt_, csize_;
   double boost_ = 1.0;  // K multiplier learnt from cluster sizes (see header)
   std::vector<ClusterStats> cstats_;
