@@ -90,6 +90,20 @@ DriftCounts drift_at(const Drift& drift, ParticleStore& p, double t, double h, s
   }
 }
 
+/// The explicit drag reaction amplifies the slip by more than 1 per step in some cell (coupler.hpp,
+/// "Why semi-implicit"): stop before the fluid step instead of letting the oscillation grow.
+[[noreturn]] void refuse_explicit_reaction(const fluid::FluidSolver& fs, const coupling::ExchangeStats& ex,
+                                           std::uint64_t step, double t) {
+  const fluid::Grid& g = fs.grid();
+  const int c = ex.explicit_gain_cell;
+  const Vec3d x = g.centre(c);
+  throw std::runtime_error(fmt::format(
+      "step {} (t = {:.6g} s): the explicit drag reaction is unstable in the fluid cell ({}, {}, {}) centred at "
+      "[{:.6g}, {:.6g}, {:.6g}] m: (1 + m_p/m_f)(1 - exp(-dt/tau_p)) = {:.4g} > 2 (its particles outweigh the cell's "
+      "fluid and relax within the step); use [coupling] semi_implicit = true (the default) or a smaller run.dt",
+      step, t, g.coord(c, 0), g.coord(c, 1), g.dim() == 3 ? g.coord(c, 2) : 0, x.x, x.y, x.z, ex.explicit_gain));
+}
+
 /// The drift with the run's collision recorder attached (the engine's is set by RunRecords).
 CollidingDrift with_recorder(const CollidingDrift& d, CollisionRecorder* /*rec*/) { return d; }
 FreeDrift with_recorder(const FreeDrift& d, CollisionRecorder* rec) { return FreeDrift{d.domain, rec}; }
@@ -414,7 +428,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
   fluid::StepReport rep;
   const double h = run.dt / sub;
   for (std::uint64_t step = 1; step <= steps; ++step) {
-    cp.begin_step();
+    cp.begin_step(fs, p);
     for (int k = 0; k < sub; ++k) {
       {
         Phase timer(sum.wall_kick);
@@ -443,6 +457,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
       Phase timer(csum.wall_coupling);
       ex = cp.deposit(fs, p);
     }
+    if (ex.explicit_gain > 2.0) refuse_explicit_reaction(fs, ex, step, t);
     {
       Phase timer(sum.wall_fluid);
       rep = fs.step();

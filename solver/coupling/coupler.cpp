@@ -26,6 +26,7 @@ Coupler::Coupler(const fluid::FluidSolver& fs, const CouplingParams& params, dou
     : params_(params),
       rho_p_(rho_p),
       buoyancy_(buoyancy),
+      pressure_drag_(buoyancy && params.mode != CouplingMode::one_way && params.implicit_pressure_drag),
       dim_(fs.grid().dim()),
       h_(params.kernel_width > 0.0 ? params.kernel_width : default_width(fs.grid())),
       transfer_(fs.grid(), fs.topology(), h_) {
@@ -36,7 +37,8 @@ Coupler::Coupler(const fluid::FluidSolver& fs, const CouplingParams& params, dou
       if (params_.semi_implicit) u_old_[d].assign(nc, 0.0);
     }
     cell_vol_.assign(nc, 0.0);
-    if (params_.semi_implicit) cell_b_.assign(nc, 0.0);
+    cell_b_.assign(nc, 0.0);   // semi-implicit: the matrix coefficient; explicit: the gain check
+    if (!params_.semi_implicit) cell_kappa_mass_.assign(nc, 0.0);
   }
 }
 
@@ -44,10 +46,10 @@ void Coupler::resize(std::size_t n) {
   if (feedback() && j_step_[0].size() != n) {
     for (int d = 0; d < 3; ++d) j_step_[d].assign(n, 0.0);
     volume_.assign(n, 0.0);
+    lambda_step_.assign(n, 0.0);
+    kappa_.assign(n, 0.0);
+    kappa_m_.assign(n, 0.0);
     if (params_.semi_implicit) {
-      lambda_step_.assign(n, 0.0);
-      kappa_.assign(n, 0.0);
-      kappa_m_.assign(n, 0.0);
       for (int d = 0; d < dim_; ++d) {
         u_old_at_p_[d].assign(n, 0.0);
         scratch_p_[d].assign(n, 0.0);
@@ -56,6 +58,10 @@ void Coupler::resize(std::size_t n) {
   }
   if (buoyancy_ && accel_[0].size() != n)
     for (int d = 0; d < 3; ++d) accel_[d].assign(n, 0.0);
+  if (pressure_drag_ && drag_prev_[0].size() != n) {
+    for (int d = 0; d < 3; ++d) drag_prev_[d].assign(n, 0.0);
+    share_.assign(n, 1.0);
+  }
 }
 
 void Coupler::ensure_weights(const ParticleStore& s) {
@@ -72,6 +78,8 @@ ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
     fluid::FluidFields& f = fs.fields();
     f.alpha_old = f.alpha;
     f.alpha_old2 = f.alpha;
+    f.alpha_raw_old = f.alpha_raw;
+    f.alpha_raw_old2 = f.alpha_raw;
     // deposit() also wrote a drag source of zero impulses; clear it (nothing has moved yet).
     for (int d = 0; d < dim_; ++d) std::fill(f.source[d].begin(), f.source[d].end(), 0.0);
     std::fill(f.source_implicit.begin(), f.source_implicit.end(), 0.0);
@@ -88,19 +96,35 @@ void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
   for (int d = dim_; d < 3; ++d)   // out of the plane: zero, written once (the store keeps it)
     if (s.u_f[d].size() != s.size()) s.u_f[d].assign(s.size(), 0.0);
   transfer_.interpolate(f.alpha, s.alpha_f);
-  if (buoyancy_) {
-    // -grad p of the whole pressure: the solved (periodic part of the) pressure and, along
-    // periodic axes, the mean gradient -drive_force that the fluid feels as a body force.
-    const std::array<fluid::CellArray, 3>& gp = fs.pressure_gradient();
-    for (int d = 0; d < dim_; ++d) {
-      transfer_.interpolate(gp[d], accel_[d]);
-      const double drive = fs.drive_force()[d];
-      for (double& a : accel_[d]) a = (drive - a) / rho_p_;
-    }
+  if (buoyancy_) pressure_accel(fs, s);
+}
+
+void Coupler::pressure_accel(fluid::FluidSolver& fs, const ParticleStore& s) {
+  // -grad p of the whole pressure: the solved (periodic part of the) pressure and, along
+  // periodic axes, the mean gradient -drive_force that the fluid feels as a body force.
+  const std::array<fluid::CellArray, 3>& gp = fs.pressure_gradient();
+  for (int d = 0; d < dim_; ++d) {
+    transfer_.interpolate(gp[d], accel_[d]);
+    const double drive = fs.drive_force()[d];
+    for (double& a : accel_[d]) a = (drive - a) / rho_p_;
+  }
+  if (pressure_drag_) {
+    // Remove the lagged drag-balancing part, with the step's share; the kick adds it implicitly
+    // (coupler.hpp).
+    const std::size_t n = s.size();
+    for (int d = 0; d < dim_; ++d)
+      for (std::size_t i = 0; i < n; ++i)
+        accel_[d][i] -= (1.0 / share_[i] - 1.0) * drag_prev_[d][i] / (rho_p_ * sphere_volume(s.d[i]));
   }
 }
 
-void Coupler::begin_step() {
+void Coupler::begin_step(fluid::FluidSolver& fs, const ParticleStore& s) {
+  if (pressure_drag_) {
+    // The share alpha_i is frozen over the step (alpha_f at the step's start), so that the kicks,
+    // the deposit's B_c and the periodic-axis balance in correct() all use one value.
+    share_ = s.alpha_f;
+    pressure_accel(fs, s);
+  }
   if (!feedback()) return;
   for (int d = 0; d < 3; ++d) std::fill(j_step_[d].begin(), j_step_[d].end(), 0.0);
   std::fill(lambda_step_.begin(), lambda_step_.end(), 0.0);
@@ -110,7 +134,7 @@ DragImpulseOut Coupler::kick_out() noexcept {
   DragImpulseOut o;
   if (!feedback()) return o;
   for (int d = 0; d < 3; ++d) o.j[d] = j_step_[d].data();
-  if (params_.semi_implicit) o.lambda = lambda_step_.data();
+  o.lambda = lambda_step_.data();
   return o;
 }
 
@@ -118,6 +142,7 @@ LocalAccel Coupler::local_accel() const noexcept {
   LocalAccel a;
   if (buoyancy_)
     for (int d = 0; d < 3; ++d) a.a[d] = accel_[d].data();
+  if (pressure_drag_) a.drag_share = share_.data();
   return a;
 }
 
@@ -138,6 +163,7 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
   for (std::size_t i = 0; i < n; ++i) volume_[i] = sphere_volume(s.d[i]);
   std::fill(cell_vol_.begin(), cell_vol_.end(), 0.0);
   transfer_.deposit(volume_.data(), cell_vol_);
+  if (f.alpha_raw.size() != static_cast<std::size_t>(nc)) f.alpha_raw.assign(static_cast<std::size_t>(nc), 1.0);
   std::size_t floored = 0;
   double min_alpha = 1.0;
 #pragma omp parallel for schedule(static) reduction(+ : floored) reduction(min : min_alpha)
@@ -147,6 +173,7 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
     min_alpha = std::min(min_alpha, a);
     if (a < params_.alpha_floor) ++floored;
     f.alpha[static_cast<std::size_t>(c)] = std::max(a, params_.alpha_floor);
+    f.alpha_raw[static_cast<std::size_t>(c)] = a;
   }
   st.floored_cells = floored;
   st.min_alpha = min_alpha;
@@ -156,15 +183,34 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
     std::fill(cell_j_[d].begin(), cell_j_[d].end(), 0.0);
     transfer_.deposit(j_step_[d].data(), cell_j_[d]);
   }
-  if (params_.semi_implicit) {
-    // kappa_i = 1 - exp(-lambda), the particle's sensitivity to the fluid velocity over the step.
-    const double m_over_v = rho_p_;
-    for (std::size_t i = 0; i < n; ++i) {
-      kappa_[i] = -std::expm1(-lambda_step_[i]);
-      kappa_m_[i] = kappa_[i] * m_over_v * sphere_volume(s.d[i]);
+  // kappa_i = 1 - exp(-lambda), the particle's sensitivity to the fluid velocity over the step;
+  // kappa_m_i that of its drag impulse (times alpha_i with pressure_drag: the drag's own share).
+  for (std::size_t i = 0; i < n; ++i) {
+    kappa_[i] = -std::expm1(-lambda_step_[i]);
+    kappa_m_[i] = kappa_[i] * rho_p_ * volume_[i] * (pressure_drag_ ? share_[i] : 1.0);
+  }
+  std::fill(cell_b_.begin(), cell_b_.end(), 0.0);
+  transfer_.deposit(kappa_m_.data(), cell_b_);
+  if (!params_.semi_implicit) {
+    // The explicit reaction's amplification factor per cell (coupler.hpp): G_c + kappa_c, with
+    // G_c = sum w kappa_m / m_f,c and kappa_c = sum w m kappa / sum w m (sum w m = rho_p times the
+    // deposited volume). kappa_ is not needed after this step in the explicit mode: it is turned
+    // into m kappa in place.
+    for (std::size_t i = 0; i < n; ++i) kappa_[i] *= rho_p_ * volume_[i];
+    std::fill(cell_kappa_mass_.begin(), cell_kappa_mass_.end(), 0.0);
+    transfer_.deposit(kappa_.data(), cell_kappa_mass_);
+    const double rho_f = fs.params().rho;
+    for (int c = 0; c < nc; ++c) {
+      const auto k = static_cast<std::size_t>(c);
+      if (topo.solid(c) || cell_vol_[k] <= 0.0) continue;
+      const double gain = cell_b_[k] / (f.alpha[k] * rho_f * g.volume(c)) + cell_kappa_mass_[k] / (rho_p_ * cell_vol_[k]);
+      if (gain > st.explicit_gain) {
+        st.explicit_gain = gain;
+        st.explicit_gain_cell = c;
+      }
     }
-    std::fill(cell_b_.begin(), cell_b_.end(), 0.0);
-    transfer_.deposit(kappa_m_.data(), cell_b_);
+  }
+  if (params_.semi_implicit) {
     for (int d = 0; d < dim_; ++d) {
       u_old_[d] = f.u[d];
       transfer_.interpolate(u_old_[d], u_old_at_p_[d]);
@@ -203,13 +249,38 @@ void Coupler::correct(const fluid::FluidSolver& fs, ParticleStore& s, ExchangeSt
       double* u = s.u[d].data();
       const double* un = scratch_p_[d].data();
       const double* uo = u_old_at_p_[d].data();
+      double* j = j_step_[d].data();
+      const double* km = kappa_m_.data();
+      const double* ka = kappa_.data();
 #pragma omp parallel for schedule(static) if (n > omp_threshold)
       for (std::size_t i = 0; i < n; ++i) {
-        const double du = kappa_[i] * (un[i] - uo[i]);
-        u[i] += du;
-        j_step_[d][i] += rho_p_ * sphere_volume(s.d[i]) * du;
+        u[i] += ka[i] * (un[i] - uo[i]);
+        j[i] += km[i] * (un[i] - uo[i]);   // the drag's share, the same coefficient as B_c's
       }
     }
+  }
+  if (pressure_drag_) {
+    // Along a periodic axis the mean pressure gradient is the drive (fixed, or set by the flow
+    // rate), not the solved pressure, so the solved grad p holds only the non-uniform part of the
+    // drag's reaction there, and the lagged part removed at the gather misses the mean: the
+    // stabilisation's net impulse along the axis, sum_i k_i (F_i^{n+1} - F_i^n) dt with
+    // k_i = 1/alpha_i - 1, would be a momentum source of its own (one step's k F dt, measured in
+    // a fluidised suspension). It is removed from every particle in proportion to its mass, which
+    // keeps the local (non-uniform) stabilisation and the exact mean pressure force.
+    const fluid::Topology& topo = fs.topology();
+    for (int d = 0; d < dim_; ++d) {
+      if (!topo.periodic(d)) continue;
+      double impulse = 0.0, mass = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        impulse += (1.0 / share_[i] - 1.0) * (j_step_[d][i] - drag_prev_[d][i] * dt);
+        mass += rho_p_ * volume_[i];
+      }
+      if (mass <= 0.0) continue;
+      const double du = impulse / mass;
+      for (std::size_t i = 0; i < n; ++i) s.u[d][i] -= du;
+    }
+    for (int d = 0; d < dim_; ++d)
+      for (std::size_t i = 0; i < n; ++i) drag_prev_[d][i] = j_step_[d][i] / dt;
   }
   for (int d = 0; d < dim_; ++d) {
     double sum = 0.0;
@@ -223,19 +294,22 @@ std::size_t Coupler::bytes() const noexcept {
   const auto add = [&](const std::vector<double>& v) { b += v.capacity() * sizeof(double); };
   for (int d = 0; d < 3; ++d) {
     add(j_step_[d]); add(u_old_at_p_[d]); add(scratch_p_[d]); add(accel_[d]);
-    add(cell_j_[d]); add(u_old_[d]);
+    add(cell_j_[d]); add(u_old_[d]); add(drag_prev_[d]);
   }
-  add(volume_); add(lambda_step_); add(kappa_m_); add(kappa_); add(cell_b_); add(cell_vol_);
+  add(volume_); add(lambda_step_); add(kappa_m_); add(kappa_); add(cell_b_); add(cell_vol_); add(cell_kappa_mass_); add(share_);
   return b;
 }
 
 std::vector<std::string> Coupler::array_names() const {
   std::vector<std::string> v{"weights"};
   if (feedback()) {
-    v.insert(v.end(), {"drag_impulse", "cell_drag_impulse", "cell_solid_volume"});
-    if (params_.semi_implicit) v.insert(v.end(), {"drag_lambda", "kappa", "cell_implicit_coefficient", "fluid_u_old"});
+    v.insert(v.end(), {"drag_impulse", "cell_drag_impulse", "cell_solid_volume", "drag_lambda", "kappa",
+                       "cell_implicit_coefficient"});
+    if (params_.semi_implicit) v.push_back("fluid_u_old");
+    else v.push_back("cell_kappa_mass");
   }
   if (buoyancy_) v.push_back("pressure_gradient_accel");
+  if (pressure_drag_) v.insert(v.end(), {"previous_drag", "drag_share"});
   return v;
 }
 

@@ -17,11 +17,34 @@
 //              u_i += kappa_i (u_f^{n+1}(x_i) - u_f^n(x_i)),
 //            interpolated with the same weights.
 // Why semi-implicit: an explicit reaction -J/(V dt) overshoots when the particles in a cell are
-// heavier than its fluid and their drag relaxes within the step (mass loading times
-// (1 - exp(-dt/tau_p)) above 2 is unstable: dense beds of small particles). With B_c in the
-// momentum matrix the fluid relaxes towards the particles implicitly, and kappa_i <= 1 keeps the
-// particles' correction bounded for any dt / tau_p. kappa_i is the exact sensitivity
-// d u_i(t+dt) / d u_f of the exponential update with beta frozen.
+// heavier than its fluid and their drag relaxes within the step. For one cell of fluid mass m_f
+// holding particles of mass m_p: the particles' exact update leaves the slip times exp(-dt/tau_p),
+// the explicit reaction moves the fluid by (m_p/m_f) kappa of it (kappa = 1 - exp(-dt/tau_p)), so
+// the slip is multiplied by 1 - kappa - (m_p/m_f) kappa per step: unstable when
+// (1 + m_p/m_f) kappa > 2 (in the stiff limit: particles heavier than the cell's fluid; dense beds
+// of small particles). The explicit mode computes that factor per cell every step,
+// G_c + kappa_c with G_c = sum_i w_ic m_i kappa_i / m_f,c and kappa_c the mass-weighted mean kappa_i
+// (ExchangeStats::explicit_gain), and the stepper stops the run with the limit named when it
+// exceeds 2. With B_c in the momentum matrix the fluid relaxes towards the particles implicitly, and
+// kappa_i <= 1 keeps the particles' correction bounded for any dt / tau_p. kappa_i is the exact
+// sensitivity d u_i(t+dt) / d u_f of the exponential update with beta frozen.
+// The pressure-gradient force with feedback (implicit_pressure_drag): where the fluid carries the
+// particles' drag, grad p holds its reaction, -alpha_f grad p ~ sum of the drags per volume, so
+// -V_i grad p contains (1 - alpha_f)/alpha_f times the particle's own drag (for particles that
+// move together). Taken from grad p of t^n that part lags one step behind the drag it balances:
+// with dt >> tau_p the slip of step n+1 is minus (1 - alpha_f)/alpha_f times that of step n plus a
+// constant, which grows for solid fractions above 0.5 (a dense bed is lifted at about its settling
+// speed). The coupler therefore removes the lagged part, a_i = -grad p^n/rho_p - (1/alpha_i - 1)
+// F_i^n / m_i (F_i^n the particle's mean drag over the previous fluid step), and the kick adds it
+// implicitly by dividing the drag coefficient by alpha_i (kick.hpp, LocalAccel::drag_share;
+// alpha_i is frozen at the step's start, so one value serves the kicks, B_c and the balance below):
+// total force (1/alpha_i) F_i^{n+1} - (1/alpha_i - 1) F_i^n - V_i grad p^n, the same as -V_i grad p
+// in a steady state. The drag impulse deposited and B_c hold the drag's own share (alpha_i of the
+// total); the rest is pressure, whose reaction is the fluid's -alpha_f grad p term (below).
+// Along periodic axes the mean pressure gradient is the drive, not the solved pressure, so the
+// lagged part removed there contains no mean drag: the stabilisation's net impulse along such an
+// axis, sum_i (1/alpha_i - 1)(F_i^{n+1} - F_i^n) dt, is taken back from all particles in
+// proportion to their mass (correct()), which keeps the total momentum of a periodic box exact.
 // Conservation: summing S_c V_c dt over cells and the particles' drag momentum over particles, with
 // weights that sum to 1 per particle, gives exactly opposite totals whatever kappa is: the
 // momentum exchanged is the same on both sides to round-off (ExchangeStats holds both sides).
@@ -54,6 +77,10 @@ struct ExchangeStats {
   double min_alpha = 1.0;          ///< smallest alpha_f before the clamp [-]
   Vec3d to_fluid{};                ///< momentum the fluid received from the particles [kg m/s]
   Vec3d to_particles{};            ///< drag momentum the particles received from the fluid [kg m/s]
+  /// Explicit reaction only (semi_implicit = false): the largest per-cell amplification of the
+  /// slip, G_c + kappa_c (see "Why semi-implicit"); above 2 the explicit step is unstable.
+  double explicit_gain = 0.0;
+  int explicit_gain_cell = -1;     ///< the cell where it is largest (-1: none computed)
 };
 
 class Coupler {
@@ -67,6 +94,9 @@ class Coupler {
   [[nodiscard]] bool feedback() const noexcept { return params_.mode != CouplingMode::one_way; }
   [[nodiscard]] double kernel_width() const noexcept { return h_; }
   [[nodiscard]] bool buoyancy() const noexcept { return buoyancy_; }
+  /// Buoyancy with feedback and implicit_pressure_drag: the drag-balancing part of the pressure
+  /// force is implicit (see the file comment).
+  [[nodiscard]] bool pressure_drag() const noexcept { return pressure_drag_; }
 
   /// t = 0: alpha_f of the initial particles at all three time levels (no spurious d alpha/dt in
   /// the first step) and the fluid at the particles.
@@ -77,8 +107,9 @@ class Coupler {
   /// deposit, and only then (an update costs about twenty interpolations).
   void moved() noexcept { weights_current_ = false; }
 
-  /// Start of a fluid step: zero the accumulated drag impulses.
-  void begin_step();
+  /// Start of a fluid step: zero the accumulated drag impulses (and, with pressure_drag, freeze
+  /// the drag share at the current alpha_f and recompute the pressure-gradient acceleration).
+  void begin_step(fluid::FluidSolver& fs, const ParticleStore& s);
   /// The step's totals, which the kicks add their drag impulse and lambda to (all null for one_way).
   [[nodiscard]] DragImpulseOut kick_out() noexcept;
   /// The per-particle pressure-gradient acceleration (null without buoyancy).
@@ -97,10 +128,13 @@ class Coupler {
  private:
   void resize(std::size_t n);
   void ensure_weights(const ParticleStore& s);
+  /// accel_ = -(grad p - drive) / rho_p at the particles, less the lagged drag part (pressure_drag).
+  void pressure_accel(fluid::FluidSolver& fs, const ParticleStore& s);
 
   CouplingParams params_;
   double rho_p_;
   bool buoyancy_;
+  bool pressure_drag_;
   int dim_;
   double h_;
   double dt_ = 0.0;
@@ -111,9 +145,12 @@ class Coupler {
   std::vector<double> lambda_step_, kappa_m_, kappa_, volume_;
   std::array<std::vector<double>, 3> u_old_at_p_, scratch_p_;
   std::array<std::vector<double>, 3> accel_;             ///< -grad p / rho_p (buoyancy)
+  std::array<std::vector<double>, 3> drag_prev_;         ///< mean drag of the last fluid step (pressure_drag) [N]
+  std::vector<double> share_;                            ///< alpha_f frozen over the step (pressure_drag) [-]
   // Per cell.
   std::array<fluid::CellArray, 3> cell_j_, u_old_;
   fluid::CellArray cell_b_, cell_vol_;
+  fluid::CellArray cell_kappa_mass_;   ///< explicit reaction only: sum w m kappa, for the gain check
 };
 
 }  // namespace sluice::coupling

@@ -26,6 +26,13 @@ struct FluidFields {
   CellArray p;                                 ///< pressure (level fixed by one cell)
   CellArray flux, flux_old;                    ///< face mass fluxes [kg/s], global face ids
   CellArray alpha, alpha_old, alpha_old2;      ///< fluid volume fraction at the three levels
+  /// The volume fraction before the coupling's floor clamp, at the same three levels; empty when
+  /// nothing is clamped (no particles). Only continuity's storage term d(alpha_f)/dt uses it: the
+  /// clamped alpha_f does not conserve the particles' volume (a clamped cell stops changing while
+  /// its neighbours do), so in a closed domain its time change would not sum to zero and the
+  /// pressure correction would have no solution; the unclamped one does. Everything else (face
+  /// fluxes, momentum) uses the clamped alpha_f.
+  CellArray alpha_raw, alpha_raw_old, alpha_raw_old2;
   /// Momentum source per unit volume from outside (the particles: minus the drag force
   /// density), added to the right of eq. (2): S = source - source_implicit * u.
   std::array<CellArray, 3> source;
@@ -56,5 +63,13 @@ struct TimeCoefficients {
   [[nodiscard]] static TimeCoefficients euler(double dt) noexcept { return {1.0, -1.0, 0.0, dt}; }
   [[nodiscard]] static TimeCoefficients bdf2(double dt) noexcept { return {1.5, -2.0, 0.5, dt}; }
 };
+
+/// (c0 alpha^{n+1} + c1 alpha^n + c2 alpha^{n-1}) of cell c for continuity's storage term: of the
+/// unclamped volume fraction when the fields have it (see FluidFields::alpha_raw).
+[[nodiscard]] inline double storage_alpha(const FluidFields& f, const TimeCoefficients& tc, int c) noexcept {
+  const auto k = static_cast<std::size_t>(c);
+  if (!f.alpha_raw.empty()) return tc.c0 * f.alpha_raw[k] + tc.c1 * f.alpha_raw_old[k] + tc.c2 * f.alpha_raw_old2[k];
+  return tc.c0 * f.alpha[k] + tc.c1 * f.alpha_old[k] + tc.c2 * f.alpha_old2[k];
+}
 
 }  // namespace sluice::fluid

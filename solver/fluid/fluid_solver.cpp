@@ -258,6 +258,10 @@ StepReport FluidSolver::step() {
   }
   f.alpha_old2 = f.alpha_old;
   f.alpha_old = f.alpha;
+  if (!f.alpha_raw.empty()) {
+    f.alpha_raw_old2 = f.alpha_raw_old;
+    f.alpha_raw_old = f.alpha_raw;
+  }
   time_ += dt;
   ++steps_;
   return rep;

@@ -89,7 +89,7 @@ void predict_fluxes(const FlowView& v, const MomentumSystem& sys, const std::arr
 #pragma omp parallel for reduction(+ : storage) schedule(static)
     for (int c = 0; c < n; ++c)
       if (!t.solid(c))
-        storage += rho * g.volume(c) * (tc.c0 * f.alpha[c] + tc.c1 * f.alpha_old[c] + tc.c2 * f.alpha_old2[c]) / tc.dt;
+        storage += rho * g.volume(c) * storage_alpha(f, tc, c) / tc.dt;
     const double target = inflow - storage;
     const bool scale = outflow > 1e-12 * std::abs(target) && outflow > 0.0;
     for (int k = 0; k < nb_faces; ++k) {
@@ -118,7 +118,7 @@ double mass_imbalance(const FlowView& v, const CellArray& flux, CellArray& r) {
       r[c] = 0.0;
       continue;
     }
-    double acc = rho * g.volume(c) * (tc.c0 * f.alpha[c] + tc.c1 * f.alpha_old[c] + tc.c2 * f.alpha_old2[c]) / tc.dt;
+    double acc = rho * g.volume(c) * storage_alpha(f, tc, c) / tc.dt;
     for (int s = 0; s < ns; ++s) acc += ((s & 1) ? 1.0 : -1.0) * flux[t.face(c, s)];
     r[c] = acc;
     sum += std::abs(acc);

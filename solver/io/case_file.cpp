@@ -1192,6 +1192,7 @@ CouplingParams read_coupling(Table* t, const ParticleParams& p) {
   cp.alpha_floor = t->number("alpha_floor", cp.alpha_floor, open_unit);
   if (auto v = t->integer("substeps", 1, 1'000'000)) cp.substeps = static_cast<int>(*v);
   if (auto b = t->boolean("semi_implicit")) cp.semi_implicit = *b;
+  if (auto b = t->boolean("implicit_pressure_drag")) cp.implicit_pressure_drag = *b;
   return cp;
 }
 

@@ -151,6 +151,11 @@ struct CouplingParams {
   /// loading), with the matching correction of the particles so that the momentum exchanged stays
   /// equal on both sides; false = fully explicit reaction.
   bool semi_implicit = true;
+  /// With buoyancy and feedback: the part of the pressure-gradient force that balances the drag
+  /// on the fluid is taken implicitly with the drag (coupler.hpp: lagged, it feeds back with gain
+  /// (1 - alpha_f) / alpha_f and lifts beds denser than solid fraction 0.5); false = all of
+  /// -grad p of t^n, lagged.
+  bool implicit_pressure_drag = true;
 };
 
 /// [trajectories]: particles whose path is recorded every `every` particle steps (trajectories.h5).

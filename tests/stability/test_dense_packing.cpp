@@ -10,10 +10,17 @@
 //  * a bed of 0.1 mm sand (tau_p = 1.5 ms; ~0.3 ms in the bed, where Di Felice's alpha_f^(2-chi)
 //    multiplies the drag by ~5) filling the lower half of a closed box of water, two-way coupled
 //    (four-way: with collisions), with the default floor 0.2 (not reached) and with the floor
-//    raised to 0.45 (clamped in the bed), for the semi-implicit and the explicit drag reaction.
+//    raised to 0.45 (clamped in the bed), with and without the solved pressure's buoyancy, for the
+//    semi-implicit and the explicit drag reaction.
+// Three failures this suite found, now fixed and checked here: clamped steps never converged
+// (continuity now takes d(alpha_f)/dt of the unclamped alpha_f: fields.hpp, alpha_raw), the
+// solved pressure's buoyancy lifted the bed (the lagged drag-balancing part of grad p, now
+// implicit: coupler.hpp), and the explicit reaction blew the bed up silently (now refused with
+// the limit named).
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -70,7 +77,8 @@ diameters = 1.0e-3
 namespace {
 
 // Lower half: the FCC bed (3 x 3 x 3 cells, 108 spheres of 0.1 mm); upper half clear water.
-std::string coupled_bed(double alpha_floor, bool semi_implicit, bool buoyancy, int steps) {
+std::string coupled_bed(double alpha_floor, bool semi_implicit, bool buoyancy, int steps,
+                        bool implicit_pressure_drag = true) {
   const double d = 1e-4;
   Packing pk = fcc_packing(d, 0.6, {3, 3, 3}, {0, 0, 0}, 1.0, 31);
   const double shift = 0.5 * d - 0.25 * pk.cell + 0.03 * d;  // the jitter is at most 0.021 d
@@ -112,6 +120,7 @@ tc = 1.0e-5
 mode = "four_way"
 alpha_floor = {FLOOR}
 semi_implicit = {SEMI}
+implicit_pressure_drag = {IPD}
 [[particles.init]]
 kind = "list"
 positions = {X}
@@ -122,6 +131,7 @@ diameters = 1.0e-4
                {"H", num(2.0 * len)},
                {"FLOOR", num(alpha_floor)},
                {"SEMI", semi_implicit ? "true" : "false"},
+               {"IPD", implicit_pressure_drag ? "true" : "false"},
                {"BUOYANCY", buoyancy ? "true" : "false"},
                {"X", toml_vectors(pk.positions)}});
 }
@@ -157,10 +167,11 @@ struct BedRun {
   bool finite, fluid_finite, inside;
   double overlap, rise_over_d, vmax, umax;
 };
-std::vector<BedRun> run_bed(double floor, bool semi, bool buoyancy) {
+std::vector<BedRun> run_bed(double floor, bool semi, bool buoyancy, bool implicit_pressure_drag = true,
+                            std::vector<int> lengths = {10, 20, 50}) {
   std::vector<BedRun> out;
-  for (const int n : {10, 20, 50}) {
-    Scene s = scene_of(coupled_bed(floor, semi, buoyancy, n));
+  for (const int n : lengths) {
+    Scene s = scene_of(coupled_bed(floor, semi, buoyancy, n, implicit_pressure_drag));
     REQUIRE(s.coupled());
     const double y0 = mean_height(s.particles);
     BedRun r{n, run_scene(s, RunOptions{}), false, false, false, 1.0, 0.0, 0.0, 0.0};
@@ -176,7 +187,8 @@ std::vector<BedRun> run_bed(double floor, bool semi, bool buoyancy) {
     }
     const auto& c = *r.sum.coupling;
     MESSAGE("floor " << floor << std::string(semi ? " semi-implicit" : " explicit")
-                     << std::string(buoyancy ? " buoyancy" : "") << ", "
+                     << std::string(buoyancy ? " buoyancy" : "")
+                     << std::string(buoyancy && !implicit_pressure_drag ? " (lagged pressure drag)" : "") << ", "
                      << n << " steps: mean height change " << r.rise_over_d << " d, max particle speed " << r.vmax
                      << " m/s, max fluid speed " << r.umax << " m/s, min alpha_f " << c.min_alpha << ", floored steps "
                      << c.floored_steps << ", unconverged fluid steps " << r.sum.fluid->unconverged_steps
@@ -230,55 +242,55 @@ TEST_CASE("stability: a bed whose alpha_f is clamped at a raised floor (0.45) st
     check_rest(r);
     CHECK(r.sum.coupling->floored_steps > 0);
     CHECK(r.sum.coupling->max_floored_cells > 0);
+    // Found by this suite: every clamped step used to end unconverged (all 40 outer iterations,
+    // 50 of 50 steps): in this closed box the clamped alpha_f's time change does not sum to zero
+    // over the cells (a clamped cell stops changing while its neighbours do), so the pressure
+    // correction had no solution. Continuity now takes the unclamped alpha_f's time change
+    // (measured: 0 unconverged steps of 50).
+    CHECK(r.sum.fluid->unconverged_steps == 0);
   }
 }
 
-// Found by this suite: every step in which alpha_f is clamped ends unconverged (all 40 outer
-// iterations; 50 of 50 steps of the floor-0.45 bed; 0 of 50 with the floor 0.2): the clamped alpha_f
-// and its d(alpha_f)/dt no longer match the particles' volume, so the continuity equation the
-// pressure correction solves has no consistent solution. Enable when fixed (or when a clamped step is
-// reported as such and excluded from the convergence count).
-TEST_CASE("stability: steps with a clamped alpha_f converge" * doctest::skip()) {
-  for (const BedRun& r : run_bed(0.45, true, false)) CHECK(r.sum.fluid->unconverged_steps == 0);
-}
-
-TEST_CASE("stability: a bed at solid fraction 0.6 with the solved pressure's buoyancy stays finite (lift documented)") {
-  // The same bed with buoyancy = true (-grad p / rho_p of the solved pressure, the default). Asserted:
-  // finite, inside, no overlap, exchange conserved. Not asserted (see the skipped test below): rest.
-  for (const BedRun& r : run_bed(0.2, true, true)) check_sane(r);
-}
-
-// Found by this suite: with the solved pressure's buoyancy the phi = 0.6 bed does not rest, it is
-// lifted: mean height +0.26 d after 10 steps, +1.42 d after 20 (spheres at 0.06 m/s = 12 g dt/2),
-// +0.81 d after 50; the same bed without buoyancy compacts by -0.32 d and rests, and so does the
-// one-way coupled bed with buoyancy (-0.33 d). A plausible mechanism (not verified): the part of
-// grad p that balances the drag on the fluid acts back on the particles as (phi / alpha_f) times
-// the drag, 1.5 here, one step late (the pressure gradient is that of t^n), an explicit feedback
-// with a gain above 1 that stops once the bed has expanded to phi / alpha_f < 1. Enable when fixed.
-TEST_CASE("stability: a dense bed with the solved pressure's buoyancy stays at rest" * doctest::skip()) {
+TEST_CASE("stability: a bed at solid fraction 0.6 with the solved pressure's buoyancy stays finite and at rest") {
+  // The same bed with buoyancy = true (-grad p / rho_p of the solved pressure) and the default
+  // implicit_pressure_drag. Measured: it compacts like the bed without buoyancy (mean height
+  // -0.06, -0.12, -0.25 d after 10, 20, 50 steps; spheres <= 3.9e-3 m/s).
   for (const BedRun& r : run_bed(0.2, true, true)) {
     check_sane(r);
     check_rest(r);
+    CHECK(r.sum.fluid->unconverged_steps == 0);
   }
 }
 
-TEST_CASE("stability: the explicit drag reaction in a dense bed of small grains stays finite (blow-up documented)") {
-  // The coupler's header says the explicit reaction is unstable when the mass loading times
-  // (1 - exp(-dt/tau_p)) exceeds 2: here phi rho_p / (alpha_f rho_f) = 4 and dt/tau_p ~ 3 in the
-  // bed. Asserted: finite, inside, no overlap (the run does not produce a NaN or lose a particle).
-  for (const BedRun& r : run_bed(0.2, false, false)) check_sane(r);
+TEST_CASE("stability: with the lagged pressure drag (implicit_pressure_drag = false) the dense bed is lifted") {
+  // The mechanism the default removes (coupler.hpp): taken from grad p of t^n, the part of the
+  // pressure force that balances the drag feeds back with gain phi / alpha_f ~ 1.5 here. Found by
+  // this suite before the fix: mean height +0.26 d after 10 steps, +1.42 d after 20, spheres at
+  // 0.06 m/s. Asserted: the lift (the bed rises instead of compacting) and the speed above the
+  // resting bound, so this run shows that the lag, and nothing else, lifted the bed; and it stays
+  // finite (the expanded bed is stable again, phi / alpha_f < 1).
+  const std::vector<BedRun> runs = run_bed(0.2, true, true, false, {20});
+  const BedRun& r = runs.front();
+  check_sane(r);
+  CHECK(r.rise_over_d > 0.5);
+  CHECK(r.vmax > 0.02);
 }
 
-// Found by this suite: the explicit reaction does blow the bed up, silently: after 20 steps the
-// bed's mean height has risen by 1.49 d and spheres fly at 0.31 m/s (60 g dt/2; the semi-implicit
-// run: <= 7e-3 m/s), after 50 steps +0.48 d, 0.043 m/s (the expanded bed is stable again); no
-// error, no warning. The limit is known beforehand (coupler.hpp: mass loading x (1 - e^(-dt/tau_p))
-// > 2): the case should be refused (or warned about) when [coupling] semi_implicit = false and a
-// dense bed is possible, or the run should detect the growth. Enable when fixed.
-TEST_CASE("stability: the explicit drag reaction in a dense bed of small grains stays bounded or is refused" *
-          doctest::skip()) {
-  for (const BedRun& r : run_bed(0.2, false, false)) {
-    check_sane(r);
-    check_rest(r);
+TEST_CASE("stability: the explicit drag reaction in a dense bed of small grains is refused with the limit named") {
+  // (1 + m_p/m_f)(1 - exp(-dt/tau_p)) in the bed: m_p/m_f = phi rho_p / (alpha_f rho_f) ~ 4 and
+  // dt/tau_p ~ 3, so ~4.9 > 2 (coupler.hpp, "Why semi-implicit"). Found by this suite: the run used
+  // to blow the bed up silently (+1.49 d, spheres at 0.31 m/s after 20 steps). Now the first step
+  // stops with the step, the cell, the value, the limit and the key to change.
+  Scene s = scene_of(coupled_bed(0.2, false, false, 20));
+  try {
+    run_scene(s, RunOptions{});
+    FAIL("the unstable explicit reaction ran to the end");
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    CAPTURE(m);
+    CHECK(m.find("step 1 ") != std::string::npos);
+    CHECK(m.find("explicit drag reaction is unstable") != std::string::npos);
+    CHECK(m.find("> 2") != std::string::npos);
+    CHECK(m.find("semi_implicit = true") != std::string::npos);
   }
 }
