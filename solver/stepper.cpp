@@ -387,6 +387,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
   csum.kernel_width = cp.kernel_width();
   csum.substeps = sub;
   csum.semi_implicit = cp.params().semi_implicit;
+  csum.pressure_drag = cp.pressure_drag();
   csum.alpha_floor = cp.params().alpha_floor;
   const std::uint64_t steps = sc.step_count();
 

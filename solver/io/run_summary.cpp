@@ -54,9 +54,10 @@ std::string RunSummary::text() const {
   }
   if (coupling) {
     const CouplingRunSummary& c = *coupling;
-    s += fmt::format("  coupling   {}, kernel half-width {:.4g} m, {} particle step(s) per fluid step, drag reaction {}; "
+    s += fmt::format("  coupling   {}, kernel half-width {:.4g} m, {} particle step(s) per fluid step, drag reaction {}{}; "
                      "{:.3f} s ({:.0f} %)\n",
-                     c.mode, c.kernel_width, c.substeps, c.semi_implicit ? "semi-implicit" : "explicit", c.wall_coupling,
+                     c.mode, c.kernel_width, c.substeps, c.semi_implicit ? "semi-implicit" : "explicit",
+                     c.pressure_drag ? ", pressure drag implicit" : "", c.wall_coupling,
                      share(c.wall_coupling));
     s += fmt::format("  exchange   momentum to fluid [{:.4e}, {:.4e}, {:.4e}], to particles [{:.4e}, {:.4e}, {:.4e}] kg m/s; "
                      "worst step mismatch {:.2e}\n",
@@ -101,11 +102,11 @@ std::string RunSummary::json() const {
     const CouplingRunSummary& c = *coupling;
     coupling_json = fmt::format(
         ",\n  \"coupling\": {{\"mode\": \"{}\", \"kernel_width\": {:.6g}, \"substeps\": {}, \"semi_implicit\": {}, "
-        "\"wall_time_s\": {:.6g}, \"floored_steps\": {}, \"max_floored_cells\": {}, \"min_alpha\": {:.6g}, "
+        "\"implicit_pressure_drag\": {}, \"wall_time_s\": {:.6g}, \"floored_steps\": {}, \"max_floored_cells\": {}, \"min_alpha\": {:.6g}, "
         "\"alpha_floor\": {:.6g}, \"momentum_to_fluid\": [{:.9g}, {:.9g}, {:.9g}], "
         "\"momentum_to_particles\": [{:.9g}, {:.9g}, {:.9g}], \"max_exchange_mismatch\": {:.6g}, "
         "\"reattachment_length\": {}}}",
-        c.mode, c.kernel_width, c.substeps, c.semi_implicit, c.wall_coupling, c.floored_steps, c.max_floored_cells,
+        c.mode, c.kernel_width, c.substeps, c.semi_implicit, c.pressure_drag, c.wall_coupling, c.floored_steps, c.max_floored_cells,
         c.min_alpha, c.alpha_floor, c.to_fluid[0], c.to_fluid[1], c.to_fluid[2], c.to_particles[0], c.to_particles[1],
         c.to_particles[2], c.max_exchange_mismatch,
         c.reattachment_length ? fmt::format("{:.6g}", *c.reattachment_length) : std::string("null"));

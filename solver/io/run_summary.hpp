@@ -38,6 +38,7 @@ struct CouplingRunSummary {
   double kernel_width = 0.0;         ///< tent-kernel half-width [m]
   int substeps = 1;                  ///< particle steps per fluid step
   bool semi_implicit = true;
+  bool pressure_drag = false;   ///< buoyancy's drag-balancing part implicit (Coupler::pressure_drag)
   double wall_coupling = 0.0;        ///< interpolation, deposition and correction [s]
   std::uint64_t floored_steps = 0;   ///< fluid steps in which some cell's alpha_f hit the floor
   std::size_t max_floored_cells = 0; ///< most cells clamped in one step

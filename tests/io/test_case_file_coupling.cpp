@@ -87,6 +87,7 @@ TEST_CASE("case file, coupling: particles in a solved fluid parse, with the docu
   CHECK(c.coupling->alpha_floor == defaults.alpha_floor);
   CHECK(c.coupling->substeps == defaults.substeps);
   CHECK(c.coupling->semi_implicit == defaults.semi_implicit);
+  CHECK(c.coupling->implicit_pressure_drag);   // default on (coupler.hpp: a dense bed is lifted without it)
   CHECK(c.particles.buoyancy);          // default with a fluid, also a solved one
   CHECK(c.collision_statistics);        // default on
   CHECK(!c.trajectories.any());         // none by default
@@ -108,7 +109,8 @@ TEST_CASE("case file, coupling: particles periodic where the fluid is not: both 
 
 TEST_CASE("case file, coupling: the [coupling] keys") {
   std::string text = replace(base, "[particles.collisions]\ne = 0.9\n", "");
-  text += "[coupling]\nmode = \"one_way\"\nkernel_width = 0.003\nalpha_floor = 0.3\nsubsteps = 4\nsemi_implicit = false\n";
+  text += "[coupling]\nmode = \"one_way\"\nkernel_width = 0.003\nalpha_floor = 0.3\nsubsteps = 4\nsemi_implicit = false\n"
+          "implicit_pressure_drag = false\n";
   const CaseParams c = read_case_string(text, "ok.toml");
   REQUIRE(c.coupling.has_value());
   CHECK(c.coupling->mode == CouplingMode::one_way);
@@ -116,6 +118,7 @@ TEST_CASE("case file, coupling: the [coupling] keys") {
   CHECK(c.coupling->alpha_floor == 0.3);
   CHECK(c.coupling->substeps == 4);
   CHECK(!c.coupling->semi_implicit);
+  CHECK(!c.coupling->implicit_pressure_drag);
   // Without collisions and without a mode: two_way.
   const CaseParams d = read_case_string(replace(base, "[particles.collisions]\ne = 0.9\n", ""), "ok.toml");
   CHECK(d.coupling->mode == CouplingMode::two_way);
@@ -140,11 +143,13 @@ TEST_CASE("case file, coupling: bad [coupling] input") {
     CHECK(has(e.message, "four_way"));
   }
   SUBCASE("ranges") {
-    const auto d = errors_of(with("[coupling]\nkernel_width = -1\nalpha_floor = 1.0\nsubsteps = 0\nsemi_implicit = 1\n"));
+    const auto d = errors_of(with("[coupling]\nkernel_width = -1\nalpha_floor = 1.0\nsubsteps = 0\nsemi_implicit = 1\n"
+                                  "implicit_pressure_drag = \"yes\"\n"));
     CHECK(find(d, "coupling.kernel_width").line == 44);
     CHECK(has(find(d, "coupling.alpha_floor").message, "(0, 1)"));
     CHECK(has(find(d, "coupling.substeps").message, "[1, 1000000]"));
     CHECK(has(find(d, "coupling.semi_implicit").message, "boolean"));
+    CHECK(has(find(d, "coupling.implicit_pressure_drag").message, "boolean"));
     CHECK(has(find(errors_of(with("[coupling]\nalpha_floor = 0\n")), "coupling.alpha_floor").message, "(0, 1)"));
   }
   SUBCASE("unknown key, with a suggestion") {
