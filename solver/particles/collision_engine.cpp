@@ -390,7 +390,7 @@ void CollisionEngine::rebuild_list(double bmax) {
   // Skin: the configured one, but at least 4 b_max so that the list lasts more than one sub-interval.
   const double skin = std::max(params_.neighbor_skin * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
   nl_.build(dom_, n_, skin, [this](std::size_t i) { return body_[i].x; },
-            [this](std::size_t i) { return body_[i].r; }, par_);
+            [this](std::size_t i) { return body_[i].r; }, par_, NeighborList::Rows::upper);
   x_build_.resize(n_);
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
 #pragma omp parallel for schedule(static) if (par_)
@@ -772,15 +772,14 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             const std::uint32_t p = v.p;
             const Vec3d xp = start_x(p);
             const double cp = body_[p].r + bound_[p] + eps2;
-            for (std::uint32_t e = nl_.begin(p), end = nl_.end(p); e < end; ++e) {
-              const std::uint32_t q = nl_.at(e);
+            nl_.for_each_neighbor(p, [&](std::uint32_t q) {
               const double cut = cp + body_[q].r + bound_[q];
-              if (!(norm2(dom_.separation(start_x(q), xp)) < cut * cut)) continue;
+              if (!(norm2(dom_.separation(start_x(q), xp)) < cut * cut)) return;
               bool known = false;
               if (emark_[p] == estamp_)
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
               if (!known) epairs_.push_back(static_cast<std::uint64_t>(std::min(p, q)) << 32 | std::max(p, q));
-            }
+            });
           }
         // Merge them into the graph; the failed clusters (under their new roots, which cover the
         // clusters merged into them) are redone; process_cluster restores members an earlier

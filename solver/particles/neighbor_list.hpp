@@ -29,14 +29,34 @@ namespace sluice {
 
 class NeighborList {
  public:
+  /// What the rows hold: full = both parts and the mirrors; upper = only the neighbours j > i
+  /// (begin(i) == half_begin(i), no mirrors; half the memory and the writes of a build). The
+  /// lower neighbours of a row are then found through the cell list (for_each_neighbor).
+  enum class Rows { full, upper };
+
   /// Lists every pair with gap < skin for n particles; pos(i) -> centre, rad(i) -> radius.
   /// parallel: run the chunks on the OpenMP team (the result is the same either way).
   template <class Pos, class Rad>
-  void build(const Domain& dom, std::size_t n, double skin, Pos&& pos, Rad&& rad, bool parallel);
+  void build(const Domain& dom, std::size_t n, double skin, Pos&& pos, Rad&& rad, bool parallel,
+             Rows rows = Rows::full);
+
+  /// Calls f(j) for every neighbour j of i (both parts), in either mode. In upper mode the lower
+  /// part is a cell-list query with the build's positions and the same predicate (the same set).
+  template <class F>
+  void for_each_neighbor(std::size_t i, F&& f) const {
+    for (std::uint32_t e = half_[i]; e < start_[i + 1]; ++e) f(nbr_[e]);
+    if (rows_ == Rows::full) {
+      for (std::uint32_t e = start_[i]; e < half_[i]; ++e) f(nbr_[e]);
+    } else {
+      cells_.for_each_candidate(i, skin_, [&f, i](std::size_t j) {
+        if (j < i) f(static_cast<std::uint32_t>(j));
+      });
+    }
+  }
 
   [[nodiscard]] std::size_t size() const noexcept { return half_.size(); }
   [[nodiscard]] double skin() const noexcept { return skin_; }
-  /// Number of stored entries (twice the number of pairs).
+  /// Number of stored entries (twice the number of pairs; in upper mode the number of pairs).
   [[nodiscard]] std::size_t entries() const noexcept { return nbr_.size(); }
   [[nodiscard]] std::uint32_t begin(std::size_t i) const noexcept { return start_[i]; }
   [[nodiscard]] std::uint32_t half_begin(std::size_t i) const noexcept { return half_[i]; }
@@ -44,11 +64,12 @@ class NeighborList {
   [[nodiscard]] std::uint32_t at(std::uint32_t e) const noexcept { return nbr_[e]; }
   [[nodiscard]] const std::uint32_t* data() const noexcept { return nbr_.data(); }
   /// Entry of the same pair in the other row: entry e of row i holds j; mirror(e) is the entry of
-  /// row j that holds i (lets a per-pair flag be stored on both entries by one writer).
+  /// row j that holds i (lets a per-pair flag be stored on both entries by one writer). Full mode only.
   [[nodiscard]] std::uint32_t mirror(std::uint32_t e) const noexcept { return mirror_[e]; }
 
  private:
   double skin_ = 0.0;
+  Rows rows_ = Rows::full;
   CellList cells_;
   std::vector<std::uint32_t> start_, half_, nbr_, mirror_;
   std::vector<std::uint32_t> cnt_;                 // per-chunk neighbour counts, then write cursors
@@ -56,8 +77,11 @@ class NeighborList {
 };
 
 template <class Pos, class Rad>
-void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& pos, Rad&& rad, bool parallel) {
+void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& pos, Rad&& rad, bool parallel,
+                         Rows rows) {
   skin_ = skin;
+  rows_ = rows;
+  const bool full = rows == Rows::full;
   double rmax = 0.0;
   for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, static_cast<double>(rad(i)));
   start_.assign(n + 1, 0u);
@@ -93,7 +117,7 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
       const std::uint32_t lo = std::min(a, b), hi = std::max(a, b);
       buf.push_back(static_cast<std::uint64_t>(lo) << 32 | hi);
       ++up[lo];
-      ++low[hi];
+      if (full) ++low[hi];
     };
     for (std::size_t cell = cell_begin(c); cell < cell_begin(c + 1); ++cell) {
       const std::uint32_t s0 = cstart[cell], s1 = cstart[cell + 1];
@@ -136,12 +160,17 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
   }
   start_[n] = run;
   nbr_.resize(run);
-  mirror_.resize(run);
+  mirror_.resize(full ? run : 0);
   // Pass 2: scatter; both entries of a pair are written here, so each knows its mirror.
 #pragma omp parallel for schedule(static, 1) if (nchunks > 1)
   for (std::size_t c = 0; c < nc; ++c) {
     std::uint32_t* low = cnt_.data() + 2 * c * n;
     std::uint32_t* up = low + n;
+    if (!full) {
+      for (const std::uint64_t pr : bufs_[c])
+        nbr_[up[static_cast<std::uint32_t>(pr >> 32)]++] = static_cast<std::uint32_t>(pr);
+      continue;
+    }
     for (const std::uint64_t pr : bufs_[c]) {
       const std::uint32_t lo = static_cast<std::uint32_t>(pr >> 32), hi = static_cast<std::uint32_t>(pr);
       const std::uint32_t eu = up[lo]++, el = low[hi]++;
