@@ -572,7 +572,10 @@ double CollisionEngine::max_overlap() const {
          e < end; ++e) {
       const std::uint32_t j = nb[e];
       const double sigma = body_[i].r + body_[j].r;
-      const double ov = 1.0 - norm(dom_.separation(body_[i].x, body_[j].x)) / sigma;
+      const double r2 = norm2(dom_.separation(body_[i].x, body_[j].x));
+      // Clearly apart (the factor covers the rounding of the squares): overlap <= 0, no sqrt.
+      if (r2 > sigma * sigma * (1.0 + 1e-12)) continue;
+      const double ov = 1.0 - std::sqrt(r2) / sigma;
       worst = std::max(worst, ov);
     }
   return worst;
@@ -662,8 +665,11 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   // thread-count independent. r_top receives R_1.
   double r_top = kInf;
   std::vector<double>& blk = scratch_block_;
-  auto prepare = [&](std::size_t k) {
+  // advance: first synchronise everybody at t_k = sync_[k] (wrap periodic axes), fused with the
+  // bounds into one pass over the particles.
+  auto prepare = [&](std::size_t k, bool advance) {
     const double h = sync_[k + 1] - sync_[k];
+    const double tk = sync_[k];
     const double lo = margin * vf, add = (margin - 1.0) * vf;
     const bool have = list_ok_ && x_build_.size() == n_;
     blk.assign(3 * static_cast<std::size_t>(nblocks), 0.0);
@@ -672,7 +678,12 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       double r1 = 0.0, r2 = 0.0, bm = 0.0;
       const std::size_t i1 = std::min(n_, static_cast<std::size_t>(bk + 1) * kSumBlock);
       for (std::size_t i = static_cast<std::size_t>(bk) * kSumBlock; i < i1; ++i) {
-        const Body& b = body_[i];
+        Body& b = body_[i];
+        if (advance) {
+          b.x = b.x + b.u * (tk - b.t);
+          b.t = tk;
+          for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+        }
         const double bi = h * std::max(lo, norm(b.u) + add);
         bound_[i] = bi;
         cpack_[i] = Packed{b.x, b.r + bi};
@@ -708,7 +719,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   };
 
 
-  std::pair<double, double> prep = prepare(0);
+  std::pair<double, double> prep = prepare(0, false);
   prof_.other += clock.lap();
   const std::size_t too_large = std::max(params_.cluster_floor,
                                           static_cast<std::size_t>(params_.cluster_fraction * static_cast<double>(n_)));
@@ -739,7 +750,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         sync_.push_back(t_end);
         t1 = sync_[k + 1];
         ++splits;
-        prep = prepare(k);
+        prep = prepare(k, false);
         continue;
       }
       ++vstamp_;
@@ -864,15 +875,18 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                " events in one drift (inelastic collapse? switch the TC model on with "
                                "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
     ++st.rounds;
-    // Synchronise everybody at t1 (wrap periodic axes), then bounds and list check for k + 1.
+    // Synchronise everybody at t1 (wrap periodic axes), with the bounds and list check for k + 1.
+    if (k + 2 < sync_.size()) {
+      prep = prepare(k + 1, true);
+    } else {
 #pragma omp parallel for schedule(static) if (par_)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      Body& b = body_[i];
-      b.x = b.x + b.u * (t1 - b.t);
-      b.t = t1;
-      for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        Body& b = body_[i];
+        b.x = b.x + b.u * (t1 - b.t);
+        b.t = t1;
+        for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+      }
     }
-    if (k + 2 < sync_.size()) prep = prepare(k + 1);
     prof_.sync += clock.lap();
   }
   prof_.subintervals += sync_.size() - 1;
