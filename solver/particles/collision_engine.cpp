@@ -101,7 +101,9 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   last_.resize(n_);
   touched_.resize(n_, 0u);
   visit_.resize(n_, 0u);
+  spin_.resize(n_);
   saved_body_.resize(n_);
+  saved_w_.resize(rot_ ? n_ : 0);
   saved_last_.resize(n_);
   saved_t_last_.resize(n_);
   parent_.resize(n_);
@@ -134,8 +136,8 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
     b.t = t;
     b.u = s.velocity(i);
     b.r = 0.5 * d;
-    b.w = rot_ ? s.angular(i) : Vec3d{};
-    b.m = rho * (std::numbers::pi / 6.0) * d * d * d;
+    spin_[i].w = rot_ ? s.angular(i) : Vec3d{};
+    spin_[i].m = rho * (std::numbers::pi / 6.0) * d * d * d;
     count_[i] = 0;
     last_[i] = kNone;
     if (can_reuse)  // the private copy of `same` starts true in every thread
@@ -150,7 +152,7 @@ void CollisionEngine::store_back(ParticleStore& s) const {
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     s.set_position(i, body_[i].x);
     s.set_velocity(i, body_[i].u);
-    if (rot_) s.set_angular(i, body_[i].w);
+    if (rot_) s.set_angular(i, spin_[i].w);
   }
 }
 
@@ -201,6 +203,7 @@ void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc,
 
 void CollisionEngine::restore(std::uint32_t p) {
   body_[p] = saved_body_[p];
+  if (rot_) spin_[p].w = saved_w_[p];
   last_[p] = saved_last_[p];
   t_last_[p] = saved_t_last_[p];
   if (logs_) pp_count_[p] = saved_pp_[p];
@@ -232,6 +235,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     if (touched_[p] == stamp_) return;
     touched_[p] = stamp_;
     saved_body_[p] = body_[p];
+    if (rot_) saved_w_[p] = spin_[p].w;
     saved_last_[p] = last_[p];
     saved_t_last_[p] = t_last_[p];
     if (logs_) saved_pp_[p] = pp_count_[p];
@@ -277,6 +281,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       const std::uint32_t w = e.hi - static_cast<std::uint32_t>(n_);
       touch(p);
       Body& b = body_[p];
+      Spin& bs = spin_[p];
       b.x = b.x + b.u * (te - b.t);
       b.t = te;
       const WallPlane& pl = planes_[w];
@@ -290,17 +295,17 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
         sc.impacts.push_back(TaggedImpact{WallImpact{ids_[p], te, b.x, static_cast<int>(w), vn, vt,
-                                                     std::atan2(vn, vt) * (180.0 / std::numbers::pi), b.m},
+                                                     std::atan2(vn, vt) * (180.0 / std::numbers::pi), bs.m},
                                           r, attempt});
       }
-      const collision::Delta d = collision::collide_wall(n, b.u, b.w, b.r, Vec3d{}, mat);
+      const collision::Delta d = collision::collide_wall(n, b.u, bs.w, b.r, Vec3d{}, mat);
       if (rec_ && d.regime != collision::Regime::none) {  // b.u is still the pre-collision velocity
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
-        sc.rec_wall.push_back(records::WallImpact{te, b.x, vn, vt, std::atan2(vn, vt), ids_[p], b.m, side_[w]});
+        sc.rec_wall.push_back(records::WallImpact{te, b.x, vn, vt, std::atan2(vn, vt), ids_[p], bs.m, side_[w]});
       }
       b.u += d.du1;
-      if (rot_) b.w += d.dw1;
+      if (rot_) bs.w += d.dw1;
       if (d.regime != collision::Regime::none) ++cs.wall;
       ++count_[p];
       last_[p] = e.hi;
@@ -313,6 +318,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       touch(j);
       Body& a = body_[i];
       Body& b = body_[j];
+      Spin& as = spin_[i];
+      Spin& bs = spin_[j];
       a.x = a.x + a.u * (te - a.t);
       a.t = te;
       b.x = b.x + b.u * (te - b.t);
@@ -324,7 +331,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       }
       const Vec3d r12 = dom_.separation(b.x, a.x);
       const Vec3d n = r12 * (1.0 / norm(r12));
-      const collision::Delta d = collision::collide_pair(n, a.u, a.w, a.r, a.m, b.u, b.w, b.r, b.m, mat);
+      const collision::Delta d = collision::collide_pair(n, a.u, as.w, a.r, as.m, b.u, bs.w, b.r, bs.m, mat);
       if (rec_ && d.regime != collision::Regime::none) {  // a.u, b.u are still pre-collision
         const Vec3d g = a.u - b.u;
         const double vn = dot(g, n);
@@ -335,8 +342,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       a.u += d.du1;
       b.u += d.du2;
       if (rot_) {
-        a.w += d.dw1;
-        b.w += d.dw2;
+        as.w += d.dw1;
+        bs.w += d.dw2;
       }
       if (d.regime != collision::Regime::none) {
         ++cs.pp;

@@ -208,11 +208,15 @@ class CollisionEngine {
   void sort_by_cell(ParticleStore& store);
 
  private:
-  struct Body {
+  // What the predictions and the O(N) sweeps read, one cache line per particle; the spin and
+  // mass, needed only when a particle collides, are kept apart (Spin).
+  struct alignas(64) Body {
     Vec3d x;     // position at local time t
     double t;    // local time
     Vec3d u;     // velocity
     double r;    // radius
+  };
+  struct Spin {
     Vec3d w;     // angular velocity (zero without the omega field)
     double m;    // mass
   };
@@ -299,7 +303,9 @@ class CollisionEngine {
   std::vector<std::uint32_t> pp_count_;
   std::vector<std::uint32_t> touched_;  // stamp of the attempt that saved the state
   std::vector<std::uint32_t> visit_;    // stamp of the cluster search that reached the particle
+  std::vector<Spin> spin_;
   std::vector<Body> saved_body_;
+  std::vector<Vec3d> saved_w_;
   std::vector<std::uint32_t> saved_last_;
   std::vector<double> saved_t_last_;
   std::vector<std::uint32_t> saved_pp_;
