@@ -109,6 +109,7 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   parent_.resize(n_);
   emark_.resize(n_, 0u);
   rmark_.resize(n_, 0u);
+  slot_.resize(n_);
   deg_.resize(n_);
   abeg_.resize(n_);
   aend_.resize(n_);
@@ -183,7 +184,16 @@ void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc,
       best.t = tt; best.lo = lo; best.hi = hi; best.other = q; best.c_other = count_[q];
     }
   }
+  predict_walls(p, best, t1);
+  if (best.lo != kNone) {
+    sc.heap.push_back(best);
+    std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+  }
+}
+
+void CollisionEngine::predict_walls(std::uint32_t p, Event& best, double t1) const noexcept {
   const Body& b = body_[p];
+  const std::uint32_t lp = last_[p];
   const std::uint32_t nw = static_cast<std::uint32_t>(planes_.size());
   for (std::uint32_t w = 0; w < nw; ++w) {
     const std::uint32_t code = static_cast<std::uint32_t>(n_) + w;
@@ -195,10 +205,43 @@ void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc,
       best.t = tt; best.lo = p; best.hi = code; best.other = code; best.c_other = 0;
     }
   }
-  if (best.lo != kNone) {
-    sc.heap.push_back(best);
-    std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+}
+
+void CollisionEngine::predict_all(Scratch& sc, double t1) {
+  // The first prediction of every member, as predict() would make it, but each edge's pair time
+  // computed once (from its lower end) and offered to both members: pair_time(lo, hi) and the
+  // exclusion rule are symmetric, and no count changes before the first event.
+  const std::vector<std::uint32_t>& mem = sc.members;
+  std::vector<Event>& best = sc.best;
+  best.resize(mem.size());
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    slot_[p] = static_cast<std::uint32_t>(k);
+    best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
   }
+  const std::uint32_t* nb = adj_.data();
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    if (emark_[p] == estamp_) {
+      const std::uint32_t lp = last_[p];
+      for (std::uint32_t e = abeg_[p], end = aend_[p]; e < end; ++e) {
+        const std::uint32_t q = nb[e];
+        if (q < p) continue;  // met from q's row
+        if (lp == q && last_[q] == p) continue;  // just collided with each other: receding
+        const double tt = pair_time(p, q);
+        if (!(tt <= t1)) continue;
+        if (before(tt, p, q, best[k])) best[k] = Event{tt, p, q, p, q, count_[p], count_[q]};
+        Event& bq = best[slot_[q]];
+        if (before(tt, p, q, bq)) bq = Event{tt, p, q, q, p, count_[q], count_[p]};
+      }
+    }
+    predict_walls(p, best[k], t1);
+  }
+  for (const Event& b : best)
+    if (b.lo != kNone) {
+      sc.heap.push_back(b);
+      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+    }
 }
 
 void CollisionEngine::restore(std::uint32_t p) {
@@ -247,7 +290,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
 
   std::vector<Event>& heap = sc.heap;
   heap.clear();
-  for (const std::uint32_t p : mem) predict(p, r, sc, t1);
+  predict_all(sc, t1);
   const std::size_t cap = params_.max_events_per_step ? params_.max_events_per_step : 1000 * n_ + 1000;
   const double tc = params_.tc;
   ClusterStats cs;

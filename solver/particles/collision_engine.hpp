@@ -250,6 +250,7 @@ class CollisionEngine {
   };
   struct alignas(64) Scratch {
     std::vector<Event> heap;
+    std::vector<Event> best;           // predict_all: the members' first predictions
     std::vector<std::uint64_t> edges;  // link_edges: this thread's edges (lo << 32 | hi)
     std::vector<std::uint32_t> wallc;  // link_edges: this thread's wall candidates
     std::vector<std::uint32_t> members, failed;
@@ -270,6 +271,8 @@ class CollisionEngine {
   void process_all(const std::vector<std::uint32_t>& roots, double t0, double t1);
   void process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1);
   void predict(std::uint32_t p, std::uint32_t r, Scratch& sc, double t1);
+  void predict_walls(std::uint32_t p, Event& best, double t1) const noexcept;
+  void predict_all(Scratch& sc, double t1);
   [[nodiscard]] double pair_time(std::uint32_t a, std::uint32_t b) const noexcept;
   void restore(std::uint32_t p);
   [[nodiscard]] double max_overlap() const;
@@ -319,6 +322,7 @@ class CollisionEngine {
   // particles that have one (emark_ == estamp_) with their adjacency rows [abeg_, aend_) of adj_,
   // and, for those, the union-find forest parent_ (flattened: the cluster label, the smallest index).
   std::vector<std::uint64_t> epairs_;
+  std::vector<std::uint32_t> slot_;     // position of a particle in its cluster's member list
   std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_, involved_, wallc_;
   std::uint32_t estamp_ = 0;
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
