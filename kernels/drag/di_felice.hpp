@@ -12,15 +12,18 @@
 //
 // Regular at zero slip: C_d0 |du| = (0.63 sqrt|du| + 4.8 sqrt(mu_f / (alpha_f rho_f d)))^2, so beta
 // is finite at |du| = 0, where it tends to the Stokes-like value (pi/8) 23.04 mu_f d alpha^(1-chi)
-// with chi -> 3.7 (the exp term vanishes as log10 Re_p -> -inf; Re_p is floored so log10 stays finite).
+// with chi -> 3.7 (the exp term vanishes as log10 Re_p -> -inf; exactly so at Re_p = 0, where log
+// gives -inf and exp(-inf) = 0).
 //
 // Evaluated form (algebraically identical, cheaper): with nu = mu_f/(alpha_f rho_f d) and
 // sqrt|du| = sqrt(Re_p nu), C_d0 |du| = nu (0.63 sqrt(Re_p) + 4.8)^2, hence
 //   beta = (pi/8) mu_f d (0.63 sqrt(Re_p) + 4.8)^2 alpha_f^(1 - chi),
 //   alpha_f^(1 - chi) = exp((1 - chi) ln alpha_f),   log10 Re_p = ln Re_p / ln 10.
-// One division and one sqrt instead of two of each, and no pow (whose SIMD version adds sign and
-// integer-exponent handling we never need: alpha_f > 0). The beta evaluation alone is ~20 %
-// cheaper (perf/README.md); the values agree with the textbook form to ~1e-15 (tests/kernels).
+// One sqrt instead of two, no division (rho_f/mu_f is loop-invariant), and no pow (whose SIMD
+// version adds sign and integer-exponent handling we never need: alpha_f > 0). exp and log are
+// kernels/core/elementary.hpp's (within 1.5 ulp, about half the operations of xsimd's and the
+// same bits for a scalar and a batch lane); the values agree with the textbook form to ~1e-15
+// (tests/kernels), far inside the correlation's own few-percent fit.
 #pragma once
 
 #include <cmath>
@@ -28,20 +31,26 @@
 #include <string_view>
 #include <xsimd/xsimd.hpp>
 
+#include "kernels/core/elementary.hpp"
+
 namespace sluice::drag {
 
 struct DiFelice {
   static constexpr std::string_view name = "di_felice";
+  /// beta takes simd::pack too (solver/particles/kick.hpp interleaves packs of batches).
+  static constexpr bool simd_pack = true;
 
   template <class Real>
   [[nodiscard]] Real beta(Real slip, Real alpha_f, Real rho_f, Real mu_f, Real d) const noexcept {
-    using std::exp; using std::log; using std::max; using std::sqrt;
-    using xsimd::exp; using xsimd::log; using xsimd::max; using xsimd::sqrt;
-    const Real re_p = alpha_f * rho_f * d * slip / mu_f;
+    using std::sqrt; using xsimd::sqrt;
+    // rho_f / mu_f is the same for every particle of a sweep: a loop-invariant the compiler hoists.
+    const Real re_p = (alpha_f * d * slip) * (rho_f / mu_f);
     const Real root = Real(0.63) * sqrt(re_p) + Real(4.8);                   // sqrt(C_d0 Re_p)
-    const Real lg = Real(1.5) - Real(1.0 / std::numbers::ln10) * log(max(re_p, Real(1e-300)));
-    const Real chi = Real(3.7) - Real(0.65) * exp(Real(-0.5) * lg * lg);
-    return Real(std::numbers::pi / 8.0) * mu_f * d * (root * root) * exp((Real(1.0) - chi) * log(alpha_f));
+    // At re_p = 0 the log is -inf, lg^2 = inf and the exp term 0 (chi = 3.7): no floor needed.
+    const Real lg = Real(1.5) - Real(1.0 / std::numbers::ln10) * elementary::log(re_p);
+    const Real chi = Real(3.7) - Real(0.65) * elementary::exp(Real(-0.5) * lg * lg);
+    return Real(std::numbers::pi / 8.0) * mu_f * d * (root * root) *
+           elementary::exp((Real(1.0) - chi) * elementary::log(alpha_f));
   }
 };
 

@@ -16,15 +16,19 @@
 #include <cmath>
 #include <xsimd/xsimd.hpp>
 
+#include "kernels/core/elementary.hpp"
+
 namespace sluice::integrate {
 
 /// phi(h) = (1 - exp(-h)) / h for h >= 0, accurate for tiny h (expm1) and 1 at h = 0.
+/// elementary::expm1 (within 1.5 ulp) and one division: within 2.5 ulp of the exact value for all
+/// h >= 0; the same bits for a scalar and a batch lane. h <= 1e-300 (0 included): 1 (where
+/// (1 - e^-h)/h = 1 - h/2 rounds to 1 anyway).
 template <class Real>
 [[nodiscard]] inline Real phi1(Real h) noexcept {
-  using std::expm1; using xsimd::expm1;
   const Real tiny(1e-300);
-  if constexpr (std::is_same_v<Real, double>) return h > tiny ? -expm1(-h) / h : 1.0;
-  else return xsimd::select(h > tiny, -expm1(-h) / xsimd::max(h, tiny), Real(1.0));
+  // For h <= tiny the quotient (0/0 at h = 0) is computed and discarded: a select, no branch.
+  return elementary::detail::select(h > tiny, -elementary::expm1(-h) / h, Real(1.0));
 }
 
 /// One exponential update of one velocity component.

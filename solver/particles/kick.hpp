@@ -8,9 +8,14 @@
 // The fluid at the particle comes from the store's fluid_at_p arrays when the store has them, or is a
 // uniform quiescent state (u_f, alpha_f) otherwise (one-way scenes in fluid at rest).
 // SIMD over particles with a scalar tail; OpenMP over blocks; each particle is independent, so the
-// result does not depend on the thread count.
+// result does not depend on the thread count. A law that takes packs (DiFelice) runs on packs of
+// kick_pack batches: its chain of log -> exp -> exp -> expm1 is latency-bound on one batch, and U
+// interleaved batches keep U chains in flight (perf/README.md, "Particle kick"); with
+// elementary.hpp's functions the pack, batch and scalar paths give the same bits.
+// kick_drift() fuses the drift x += u h into the same pass (collision-free time loops).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <numbers>
 
@@ -65,13 +70,31 @@ struct LocalAccel {
 /// than the loop (and, on a loaded machine, milliseconds).
 inline constexpr std::size_t omp_threshold = 4096;
 
-template <class Drag, class Integrator>
-void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const FluidProps& fluid,
-          const KickParams& kp, double h, DragImpulseOut out = {}, LocalAccel extra = {}) {
+/// Batches per pack in the kick's SIMD body (simd::pack): independent dependency chains
+/// interleaved instruction by instruction (perf/README.md, "Particle kick").
+inline constexpr std::size_t kick_pack = 4;
+
+/// Whether a drag law's beta takes simd::pack arguments: the law says so with
+/// `static constexpr bool simd_pack = true` (laws written with xsimd functions that have no pack
+/// overload, such as pow, run batch by batch). The integrators are plain arithmetic and
+/// elementary.hpp, which every pack supports.
+template <class L>
+inline constexpr bool takes_packs_v = requires { requires L::simd_pack; };
+
+namespace detail {
+
+/// The kick, and with Drift the drift x += u_new h_drift of the same particles in the same pass
+/// (kick_drift below).
+template <bool Drift, class Drag, class Integrator>
+void kick_sweep(ParticleStore& s, const Drag& drag, const Integrator& integ, const FluidProps& fluid,
+                const KickParams& kp, double h, double h_drift, DragImpulseOut out, LocalAccel extra) {
   const std::size_t n = s.size();
   double* ux = s.u[0].data();
   double* uy = s.u[1].data();
   double* uz = s.u[2].data();
+  double* px = s.x[0].data();
+  double* py = s.x[1].data();
+  double* pz = s.x[2].data();
   if constexpr (drag::is_null_v<Drag>) {
     // No fluid: a plain kick; nothing else is loaded.
     const double ax = kp.accel.x * h, ay = kp.accel.y * h, az = kp.accel.z * h;
@@ -80,6 +103,11 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
         ux[i] += ax;
         uy[i] += ay;
         uz[i] += az;
+        if constexpr (Drift) {
+          px[i] += ux[i] * h_drift;
+          py[i] += uy[i] * h_drift;
+          pz[i] += uz[i] * h_drift;
+        }
       }
     };
     // Branch before the pragma: an `if` clause still enters the OpenMP runtime on every call
@@ -107,27 +135,38 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
     const bool want_lambda = out.lambda != nullptr;
     const bool has_extra = extra.a[0] != nullptr;
     const double* share = extra.drag_share;
-    // Blocks of whole batches per thread keep the SIMD body and a per-thread tail.
+    // Every constant as a local captured by value: the stores to the particle arrays could alias
+    // the members of fluid and kp (all doubles), so read through the references the compiler
+    // would reload them, and re-derive the law's invariants (rho_f / mu_f), for every batch.
+    const double rho_f = fluid.rho_f, mu_f = fluid.mu_f, alpha_u = fluid.alpha_f;
+    const double ufu[3] = {fluid.u_f.x, fluid.u_f.y, fluid.u_f.z};
+    const double acc[3] = {kp.accel.x, kp.accel.y, kp.accel.z};
+    // Blocks of whole packs per thread keep the SIMD body and a per-thread tail.
     constexpr std::size_t block = 1024;
     const std::size_t nblocks = (n + block - 1) / block;
-    const auto sweep = [&](std::size_t lo, std::size_t hi) {
-      simd::for_each_batch(lo, hi, [&]<class T>(std::size_t i) {
+    // flatten: the law, the integrator and elementary.hpp inlined into the loop (otherwise GCC
+    // keeps some of them as calls that pass packs through memory and re-derive the constants).
+    const auto sweep = [=](std::size_t lo, std::size_t hi) __attribute__((flatten)) {
+      const auto body = [=]<class T>(std::size_t i) {
         const T d = simd::load<T>(dd, i);
-        const T vfx = local ? simd::load<T>(ufx, i) : T(fluid.u_f.x);
-        const T vfy = local ? simd::load<T>(ufy, i) : T(fluid.u_f.y);
-        const T vfz = local ? simd::load<T>(ufz, i) : T(fluid.u_f.z);
-        const T alpha = local ? simd::load<T>(af, i) : T(fluid.alpha_f);
+        const T vfx = local ? simd::load<T>(ufx, i) : T(ufu[0]);
+        const T vfy = local ? simd::load<T>(ufy, i) : T(ufu[1]);
+        const T vfz = local ? simd::load<T>(ufz, i) : T(ufu[2]);
+        const T alpha = local ? simd::load<T>(af, i) : T(alpha_u);
         const T vx = simd::load<T>(ux, i), vy = simd::load<T>(uy, i), vz = simd::load<T>(uz, i);
+        // 1/m (with drag_share, 1/(share m)) depends on loads only: its division runs beside the
+        // drag law's chain instead of after it.
+        const T d3 = d * d * d;
+        const T inv_m = share ? T(six_over_pi_rho) / (d3 * simd::load<T>(share, i)) : T(six_over_pi_rho) / d3;
         const T sx = vfx - vx, sy = vfy - vy, sz = vfz - vz;
         using std::sqrt; using xsimd::sqrt;
         const T slip = sqrt(sx * sx + sy * sy + sz * sz);
-        const T beta = drag.beta(slip, alpha, T(fluid.rho_f), T(fluid.mu_f), d);
-        const T beta_over_m = share ? beta * T(six_over_pi_rho) / (d * d * d * simd::load<T>(share, i))
-                                    : beta * T(six_over_pi_rho) / (d * d * d);
+        const T beta = drag.beta(slip, alpha, T(rho_f), T(mu_f), d);
+        const T beta_over_m = beta * inv_m;
         const T hx = T(h);
-        const T ax = has_extra ? T(kp.accel.x) + simd::load<T>(extra.a[0], i) : T(kp.accel.x);
-        const T ay = has_extra ? T(kp.accel.y) + simd::load<T>(extra.a[1], i) : T(kp.accel.y);
-        const T az = has_extra ? T(kp.accel.z) + simd::load<T>(extra.a[2], i) : T(kp.accel.z);
+        const T ax = has_extra ? T(acc[0]) + simd::load<T>(extra.a[0], i) : T(acc[0]);
+        const T ay = has_extra ? T(acc[1]) + simd::load<T>(extra.a[1], i) : T(acc[1]);
+        const T az = has_extra ? T(acc[2]) + simd::load<T>(extra.a[2], i) : T(acc[2]);
         const T nx = integ(vx, vfx, ax, beta_over_m, hx);
         const T ny = integ(vy, vfy, ay, beta_over_m, hx);
         const T nz = integ(vz, vfz, az, beta_over_m, hx);
@@ -135,7 +174,7 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
           // Drag impulse = m (u_new - u) - m a h: the body forces' impulse is exactly m a h, so
           // the rest (including the drag's response to a during the span) is the drag's; with
           // drag_share the drag's own part of it is share times that (the rest is the pressure's).
-          const T m = share ? simd::load<T>(share, i) * (d * d * d / T(six_over_pi_rho)) : d * d * d / T(six_over_pi_rho);
+          const T m = share ? simd::load<T>(share, i) * (d3 / T(six_over_pi_rho)) : d3 / T(six_over_pi_rho);
           simd::store<T>(out.j[0], i, simd::load<T>(out.j[0], i) + m * (nx - vx - ax * hx));
           simd::store<T>(out.j[1], i, simd::load<T>(out.j[1], i) + m * (ny - vy - ay * hx));
           simd::store<T>(out.j[2], i, simd::load<T>(out.j[2], i) + m * (nz - vz - az * hx));
@@ -144,7 +183,15 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
         simd::store<T>(ux, i, nx);
         simd::store<T>(uy, i, ny);
         simd::store<T>(uz, i, nz);
-      });
+        if constexpr (Drift) {
+          const T hd = T(h_drift);
+          simd::store<T>(px, i, simd::load<T>(px, i) + nx * hd);
+          simd::store<T>(py, i, simd::load<T>(py, i) + ny * hd);
+          simd::store<T>(pz, i, simd::load<T>(pz, i) + nz * hd);
+        }
+      };
+      if constexpr (takes_packs_v<Drag>) simd::for_each_pack<kick_pack>(lo, hi, body);
+      else simd::for_each_batch(lo, hi, body);
     };
     // One block: no OpenMP region at all (see the null-drag branch above).
     if (nblocks <= 1) {
@@ -154,6 +201,26 @@ void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const Flu
 #pragma omp parallel for schedule(static)
     for (std::size_t b = 0; b < nblocks; ++b) sweep(b * block, std::min(n, (b + 1) * block));
   }
+}
+
+}  // namespace detail
+
+/// The kick: u <- u(h) for every particle (the file head's equation).
+template <class Drag, class Integrator>
+void kick(ParticleStore& s, const Drag& drag, const Integrator& integ, const FluidProps& fluid,
+          const KickParams& kp, double h, DragImpulseOut out = {}, LocalAccel extra = {}) {
+  detail::kick_sweep<false>(s, drag, integ, fluid, kp, h, 0.0, out, extra);
+}
+
+/// The kick followed by the drift x <- x + u(h) h_drift, in one pass over the particles: the same
+/// results, bit for bit, as kick() and then x += u h_drift per component (tests/kernels), with
+/// 136 instead of 160 bytes of memory traffic per particle (perf/README.md). For a time loop
+/// whose drift is a plain x += u dt (no collisions, no walls to resolve during the drift).
+template <class Drag, class Integrator>
+void kick_drift(ParticleStore& s, const Drag& drag, const Integrator& integ, const FluidProps& fluid,
+                const KickParams& kp, double h, double h_drift, DragImpulseOut out = {},
+                LocalAccel extra = {}) {
+  detail::kick_sweep<true>(s, drag, integ, fluid, kp, h, h_drift, out, extra);
 }
 
 }  // namespace sluice
