@@ -29,7 +29,8 @@
 //    (local restart); the merged clusters are processed again, until no bound breaks. The partition
 //    and every decision depend only on the data, so the result does not depend on the thread count
 //    (and any valid partition gives the same bits).
-//  * Candidate edges come from a persistent Verlet list (neighbor_list.hpp) with skin S >= 4 b_max,
+//  * Candidate edges come from a persistent Verlet list (neighbor_list.hpp, upper rows: each pair
+//    once, in the row of its lower index; whole rows only for violators) with skin S >= 4 b_max,
 //    built at some sync time t_B from x^B. With R_i = D_i + b_i + 2 eps, D_i = |x_i(t_k) - x_i^B|,
 //    it holds every edge as long as R_1 + R_2 <= S for the two largest R_i at t_k: a pair missing
 //    from it had gap(t_B) >= S, so gap(t_k) >= S - D_i - D_j >= b_i + b_j + 4 eps (one fast
