@@ -101,12 +101,15 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   last_.resize(n_);
   touched_.resize(n_, 0u);
   visit_.resize(n_, 0u);
+  spin_.resize(n_);
   saved_body_.resize(n_);
+  saved_w_.resize(rot_ ? n_ : 0);
   saved_last_.resize(n_);
   saved_t_last_.resize(n_);
   parent_.resize(n_);
   emark_.resize(n_, 0u);
   rmark_.resize(n_, 0u);
+  slot_.resize(n_);
   deg_.resize(n_);
   abeg_.resize(n_);
   aend_.resize(n_);
@@ -134,8 +137,8 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
     b.t = t;
     b.u = s.velocity(i);
     b.r = 0.5 * d;
-    b.w = rot_ ? s.angular(i) : Vec3d{};
-    b.m = rho * (std::numbers::pi / 6.0) * d * d * d;
+    spin_[i].w = rot_ ? s.angular(i) : Vec3d{};
+    spin_[i].m = rho * (std::numbers::pi / 6.0) * d * d * d;
     count_[i] = 0;
     last_[i] = kNone;
     if (can_reuse)  // the private copy of `same` starts true in every thread
@@ -150,7 +153,7 @@ void CollisionEngine::store_back(ParticleStore& s) const {
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     s.set_position(i, body_[i].x);
     s.set_velocity(i, body_[i].u);
-    if (rot_) s.set_angular(i, body_[i].w);
+    if (rot_) s.set_angular(i, spin_[i].w);
   }
 }
 
@@ -181,7 +184,16 @@ void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc,
       best.t = tt; best.lo = lo; best.hi = hi; best.other = q; best.c_other = count_[q];
     }
   }
+  predict_walls(p, best, t1);
+  if (best.lo != kNone) {
+    sc.heap.push_back(best);
+    std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+  }
+}
+
+void CollisionEngine::predict_walls(std::uint32_t p, Event& best, double t1) const noexcept {
   const Body& b = body_[p];
+  const std::uint32_t lp = last_[p];
   const std::uint32_t nw = static_cast<std::uint32_t>(planes_.size());
   for (std::uint32_t w = 0; w < nw; ++w) {
     const std::uint32_t code = static_cast<std::uint32_t>(n_) + w;
@@ -193,14 +205,48 @@ void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc,
       best.t = tt; best.lo = p; best.hi = code; best.other = code; best.c_other = 0;
     }
   }
-  if (best.lo != kNone) {
-    sc.heap.push_back(best);
-    std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+}
+
+void CollisionEngine::predict_all(Scratch& sc, double t1) {
+  // The first prediction of every member, as predict() would make it, but each edge's pair time
+  // computed once (from its lower end) and offered to both members: pair_time(lo, hi) and the
+  // exclusion rule are symmetric, and no count changes before the first event.
+  const std::vector<std::uint32_t>& mem = sc.members;
+  std::vector<Event>& best = sc.best;
+  best.resize(mem.size());
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    slot_[p] = static_cast<std::uint32_t>(k);
+    best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
   }
+  const std::uint32_t* nb = adj_.data();
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    if (emark_[p] == estamp_) {
+      const std::uint32_t lp = last_[p];
+      for (std::uint32_t e = abeg_[p], end = aend_[p]; e < end; ++e) {
+        const std::uint32_t q = nb[e];
+        if (q < p) continue;  // met from q's row
+        if (lp == q && last_[q] == p) continue;  // just collided with each other: receding
+        const double tt = pair_time(p, q);
+        if (!(tt <= t1)) continue;
+        if (before(tt, p, q, best[k])) best[k] = Event{tt, p, q, p, q, count_[p], count_[q]};
+        Event& bq = best[slot_[q]];
+        if (before(tt, p, q, bq)) bq = Event{tt, p, q, q, p, count_[q], count_[p]};
+      }
+    }
+    predict_walls(p, best[k], t1);
+  }
+  for (const Event& b : best)
+    if (b.lo != kNone) {
+      sc.heap.push_back(b);
+      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+    }
 }
 
 void CollisionEngine::restore(std::uint32_t p) {
   body_[p] = saved_body_[p];
+  if (rot_) spin_[p].w = saved_w_[p];
   last_[p] = saved_last_[p];
   t_last_[p] = saved_t_last_[p];
   if (logs_) pp_count_[p] = saved_pp_[p];
@@ -232,6 +278,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     if (touched_[p] == stamp_) return;
     touched_[p] = stamp_;
     saved_body_[p] = body_[p];
+    if (rot_) saved_w_[p] = spin_[p].w;
     saved_last_[p] = last_[p];
     saved_t_last_[p] = t_last_[p];
     if (logs_) saved_pp_[p] = pp_count_[p];
@@ -243,7 +290,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
 
   std::vector<Event>& heap = sc.heap;
   heap.clear();
-  for (const std::uint32_t p : mem) predict(p, r, sc, t1);
+  predict_all(sc, t1);
   const std::size_t cap = params_.max_events_per_step ? params_.max_events_per_step : 1000 * n_ + 1000;
   const double tc = params_.tc;
   ClusterStats cs;
@@ -277,6 +324,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       const std::uint32_t w = e.hi - static_cast<std::uint32_t>(n_);
       touch(p);
       Body& b = body_[p];
+      Spin& bs = spin_[p];
       b.x = b.x + b.u * (te - b.t);
       b.t = te;
       const WallPlane& pl = planes_[w];
@@ -290,17 +338,17 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
         sc.impacts.push_back(TaggedImpact{WallImpact{ids_[p], te, b.x, static_cast<int>(w), vn, vt,
-                                                     std::atan2(vn, vt) * (180.0 / std::numbers::pi), b.m},
+                                                     std::atan2(vn, vt) * (180.0 / std::numbers::pi), bs.m},
                                           r, attempt});
       }
-      const collision::Delta d = collision::collide_wall(n, b.u, b.w, b.r, Vec3d{}, mat);
+      const collision::Delta d = collision::collide_wall(n, b.u, bs.w, b.r, Vec3d{}, mat);
       if (rec_ && d.regime != collision::Regime::none) {  // b.u is still the pre-collision velocity
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
-        sc.rec_wall.push_back(records::WallImpact{te, b.x, vn, vt, std::atan2(vn, vt), ids_[p], b.m, side_[w]});
+        sc.rec_wall.push_back(records::WallImpact{te, b.x, vn, vt, std::atan2(vn, vt), ids_[p], bs.m, side_[w]});
       }
       b.u += d.du1;
-      if (rot_) b.w += d.dw1;
+      if (rot_) bs.w += d.dw1;
       if (d.regime != collision::Regime::none) ++cs.wall;
       ++count_[p];
       last_[p] = e.hi;
@@ -313,6 +361,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       touch(j);
       Body& a = body_[i];
       Body& b = body_[j];
+      Spin& as = spin_[i];
+      Spin& bs = spin_[j];
       a.x = a.x + a.u * (te - a.t);
       a.t = te;
       b.x = b.x + b.u * (te - b.t);
@@ -324,7 +374,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       }
       const Vec3d r12 = dom_.separation(b.x, a.x);
       const Vec3d n = r12 * (1.0 / norm(r12));
-      const collision::Delta d = collision::collide_pair(n, a.u, a.w, a.r, a.m, b.u, b.w, b.r, b.m, mat);
+      const collision::Delta d = collision::collide_pair(n, a.u, as.w, a.r, as.m, b.u, bs.w, b.r, bs.m, mat);
       if (rec_ && d.regime != collision::Regime::none) {  // a.u, b.u are still pre-collision
         const Vec3d g = a.u - b.u;
         const double vn = dot(g, n);
@@ -335,8 +385,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       a.u += d.du1;
       b.u += d.du2;
       if (rot_) {
-        a.w += d.dw1;
-        b.w += d.dw2;
+        as.w += d.dw1;
+        bs.w += d.dw2;
       }
       if (d.regime != collision::Regime::none) {
         ++cs.pp;
@@ -390,7 +440,7 @@ void CollisionEngine::rebuild_list(double bmax) {
   // Skin: the configured one, but at least 4 b_max so that the list lasts more than one sub-interval.
   const double skin = std::max(params_.neighbor_skin * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
   nl_.build(dom_, n_, skin, [this](std::size_t i) { return body_[i].x; },
-            [this](std::size_t i) { return body_[i].r; }, par_);
+            [this](std::size_t i) { return body_[i].r; }, par_, NeighborList::Rows::upper);
   x_build_.resize(n_);
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
 #pragma omp parallel for schedule(static) if (par_)
@@ -572,7 +622,10 @@ double CollisionEngine::max_overlap() const {
          e < end; ++e) {
       const std::uint32_t j = nb[e];
       const double sigma = body_[i].r + body_[j].r;
-      const double ov = 1.0 - norm(dom_.separation(body_[i].x, body_[j].x)) / sigma;
+      const double r2 = norm2(dom_.separation(body_[i].x, body_[j].x));
+      // Clearly apart (the factor covers the rounding of the squares): overlap <= 0, no sqrt.
+      if (r2 > sigma * sigma * (1.0 + 1e-12)) continue;
+      const double ov = 1.0 - std::sqrt(r2) / sigma;
       worst = std::max(worst, ov);
     }
   return worst;
@@ -662,8 +715,11 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   // thread-count independent. r_top receives R_1.
   double r_top = kInf;
   std::vector<double>& blk = scratch_block_;
-  auto prepare = [&](std::size_t k) {
+  // advance: first synchronise everybody at t_k = sync_[k] (wrap periodic axes), fused with the
+  // bounds into one pass over the particles.
+  auto prepare = [&](std::size_t k, bool advance) {
     const double h = sync_[k + 1] - sync_[k];
+    const double tk = sync_[k];
     const double lo = margin * vf, add = (margin - 1.0) * vf;
     const bool have = list_ok_ && x_build_.size() == n_;
     blk.assign(3 * static_cast<std::size_t>(nblocks), 0.0);
@@ -672,7 +728,12 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       double r1 = 0.0, r2 = 0.0, bm = 0.0;
       const std::size_t i1 = std::min(n_, static_cast<std::size_t>(bk + 1) * kSumBlock);
       for (std::size_t i = static_cast<std::size_t>(bk) * kSumBlock; i < i1; ++i) {
-        const Body& b = body_[i];
+        Body& b = body_[i];
+        if (advance) {
+          b.x = b.x + b.u * (tk - b.t);
+          b.t = tk;
+          for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+        }
         const double bi = h * std::max(lo, norm(b.u) + add);
         bound_[i] = bi;
         cpack_[i] = Packed{b.x, b.r + bi};
@@ -708,7 +769,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   };
 
 
-  std::pair<double, double> prep = prepare(0);
+  std::pair<double, double> prep = prepare(0, false);
   prof_.other += clock.lap();
   const std::size_t too_large = std::max(params_.cluster_floor,
                                           static_cast<std::size_t>(params_.cluster_fraction * static_cast<double>(n_)));
@@ -739,7 +800,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         sync_.push_back(t_end);
         t1 = sync_[k + 1];
         ++splits;
-        prep = prepare(k);
+        prep = prepare(k, false);
         continue;
       }
       ++vstamp_;
@@ -772,15 +833,14 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             const std::uint32_t p = v.p;
             const Vec3d xp = start_x(p);
             const double cp = body_[p].r + bound_[p] + eps2;
-            for (std::uint32_t e = nl_.begin(p), end = nl_.end(p); e < end; ++e) {
-              const std::uint32_t q = nl_.at(e);
+            nl_.for_each_neighbor(p, [&](std::uint32_t q) {
               const double cut = cp + body_[q].r + bound_[q];
-              if (!(norm2(dom_.separation(start_x(q), xp)) < cut * cut)) continue;
+              if (!(norm2(dom_.separation(start_x(q), xp)) < cut * cut)) return;
               bool known = false;
               if (emark_[p] == estamp_)
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
               if (!known) epairs_.push_back(static_cast<std::uint64_t>(std::min(p, q)) << 32 | std::max(p, q));
-            }
+            });
           }
         // Merge them into the graph; the failed clusters (under their new roots, which cover the
         // clusters merged into them) are redone; process_cluster restores members an earlier
@@ -865,15 +925,18 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                " events in one drift (inelastic collapse? switch the TC model on with "
                                "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
     ++st.rounds;
-    // Synchronise everybody at t1 (wrap periodic axes), then bounds and list check for k + 1.
+    // Synchronise everybody at t1 (wrap periodic axes), with the bounds and list check for k + 1.
+    if (k + 2 < sync_.size()) {
+      prep = prepare(k + 1, true);
+    } else {
 #pragma omp parallel for schedule(static) if (par_)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      Body& b = body_[i];
-      b.x = b.x + b.u * (t1 - b.t);
-      b.t = t1;
-      for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        Body& b = body_[i];
+        b.x = b.x + b.u * (t1 - b.t);
+        b.t = t1;
+        for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+      }
     }
-    if (k + 2 < sync_.size()) prep = prepare(k + 1);
     prof_.sync += clock.lap();
   }
   prof_.subintervals += sync_.size() - 1;

@@ -29,7 +29,8 @@
 //    (local restart); the merged clusters are processed again, until no bound breaks. The partition
 //    and every decision depend only on the data, so the result does not depend on the thread count
 //    (and any valid partition gives the same bits).
-//  * Candidate edges come from a persistent Verlet list (neighbor_list.hpp) with skin S >= 4 b_max,
+//  * Candidate edges come from a persistent Verlet list (neighbor_list.hpp, upper rows: each pair
+//    once, in the row of its lower index; whole rows only for violators) with skin S >= 4 b_max,
 //    built at some sync time t_B from x^B. With R_i = D_i + b_i + 2 eps, D_i = |x_i(t_k) - x_i^B|,
 //    it holds every edge as long as R_1 + R_2 <= S for the two largest R_i at t_k: a pair missing
 //    from it had gap(t_B) >= S, so gap(t_k) >= S - D_i - D_j >= b_i + b_j + 4 eps (one fast
@@ -208,11 +209,15 @@ class CollisionEngine {
   void sort_by_cell(ParticleStore& store);
 
  private:
-  struct Body {
+  // What the predictions and the O(N) sweeps read, one cache line per particle; the spin and
+  // mass, needed only when a particle collides, are kept apart (Spin).
+  struct alignas(64) Body {
     Vec3d x;     // position at local time t
     double t;    // local time
     Vec3d u;     // velocity
     double r;    // radius
+  };
+  struct Spin {
     Vec3d w;     // angular velocity (zero without the omega field)
     double m;    // mass
   };
@@ -246,6 +251,7 @@ class CollisionEngine {
   };
   struct alignas(64) Scratch {
     std::vector<Event> heap;
+    std::vector<Event> best;           // predict_all: the members' first predictions
     std::vector<std::uint64_t> edges;  // link_edges: this thread's edges (lo << 32 | hi)
     std::vector<std::uint32_t> wallc;  // link_edges: this thread's wall candidates
     std::vector<std::uint32_t> members, failed;
@@ -266,6 +272,8 @@ class CollisionEngine {
   void process_all(const std::vector<std::uint32_t>& roots, double t0, double t1);
   void process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1);
   void predict(std::uint32_t p, std::uint32_t r, Scratch& sc, double t1);
+  void predict_walls(std::uint32_t p, Event& best, double t1) const noexcept;
+  void predict_all(Scratch& sc, double t1);
   [[nodiscard]] double pair_time(std::uint32_t a, std::uint32_t b) const noexcept;
   void restore(std::uint32_t p);
   [[nodiscard]] double max_overlap() const;
@@ -299,7 +307,9 @@ class CollisionEngine {
   std::vector<std::uint32_t> pp_count_;
   std::vector<std::uint32_t> touched_;  // stamp of the attempt that saved the state
   std::vector<std::uint32_t> visit_;    // stamp of the cluster search that reached the particle
+  std::vector<Spin> spin_;
   std::vector<Body> saved_body_;
+  std::vector<Vec3d> saved_w_;
   std::vector<std::uint32_t> saved_last_;
   std::vector<double> saved_t_last_;
   std::vector<std::uint32_t> saved_pp_;
@@ -313,6 +323,7 @@ class CollisionEngine {
   // particles that have one (emark_ == estamp_) with their adjacency rows [abeg_, aend_) of adj_,
   // and, for those, the union-find forest parent_ (flattened: the cluster label, the smallest index).
   std::vector<std::uint64_t> epairs_;
+  std::vector<std::uint32_t> slot_;     // position of a particle in its cluster's member list
   std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_, involved_, wallc_;
   std::uint32_t estamp_ = 0;
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
