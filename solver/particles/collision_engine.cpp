@@ -6,6 +6,7 @@
 #include "solver/particles/collision_engine.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -26,6 +27,8 @@ constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Fixed block size of the deterministic floating-point sums (independent of the thread count).
 constexpr std::size_t kSumBlock = 4096;
+// Fewest clusters for which process_all opens a parallel region.
+constexpr std::ptrdiff_t kParallelMinClusters = 256;
 
 // Min-heap comparator on the total event order (time, lo, hi): true if a comes after b.
 struct Later {
@@ -145,16 +148,6 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
       same = same && b.x.x == x_end_[i].x && b.x.y == x_end_[i].y && b.x.z == x_end_[i].z && b.r == r_end_[i];
   }
   list_ok_ = same;
-}
-
-void CollisionEngine::store_back(ParticleStore& s) const {
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
-#pragma omp parallel for schedule(static) if (par_)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    s.set_position(i, body_[i].x);
-    s.set_velocity(i, body_[i].u);
-    if (rot_) s.set_angular(i, spin_[i].w);
-  }
 }
 
 double CollisionEngine::pair_time(std::uint32_t a, std::uint32_t b) const noexcept {
@@ -427,11 +420,17 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
     sc.failed.clear();
     sc.violations.clear();
   }
+  // A local-restart round has a few (merged, larger) clusters: below kParallelMinClusters it runs
+  // on one thread (all restart rounds together are ~2 % of a drift's work at phi 0.3, while a
+  // parallel region per round costs a scheduler time slice whenever the machine is loaded), and
+  // rounds of a few thousand are dealt one cluster at a time for balance. The
+  // result is the same either way (independent clusters).
   const std::ptrdiff_t nr = static_cast<std::ptrdiff_t>(roots.size());
-#pragma omp parallel if (par_ && nr > 1)
+  const int chunk = nr >= 4096 ? 16 : 1;
+#pragma omp parallel if (par_ && nr >= kParallelMinClusters)
   {
     Scratch& sc = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
-#pragma omp for schedule(dynamic, 16)
+#pragma omp for schedule(dynamic, chunk)
     for (std::ptrdiff_t c = 0; c < nr; ++c) process_cluster(roots[static_cast<std::size_t>(c)], sc, t0, t1);
   }
 }
@@ -449,34 +448,101 @@ void CollisionEngine::rebuild_list(double bmax) {
   ++prof_.list_builds;
 }
 
+namespace {
+
+// Concurrent union-find on parent[] (every entry starts as its own index). A node's parent is
+// always smaller than the node: a root is only ever linked (by compare-and-swap, so it must still
+// be a root) under a smaller root, and path halving replaces a parent by the grandparent. Hence
+// the minimum of every component is never linked and, once every union has returned, every
+// component is one tree whose root is its smallest index, whatever the number of threads and the
+// interleaving of the unions (the labels are canonical, bitwise thread-count independent).
+inline std::uint32_t uf_find(std::uint32_t* parent, std::uint32_t a) noexcept {
+  for (;;) {
+    std::atomic_ref<std::uint32_t> pa(parent[a]);
+    const std::uint32_t p = pa.load(std::memory_order_acquire);
+    if (p == a) return a;
+    const std::uint32_t g = std::atomic_ref<std::uint32_t>(parent[p]).load(std::memory_order_acquire);
+    // Halving: g is an ancestor of a (ancestors only accumulate), so any interleaved write to
+    // parent[a] is replaced by another ancestor, smaller than a.
+    if (g != p) pa.store(g, std::memory_order_release);
+    a = g;
+  }
+}
+
+inline void uf_unite(std::uint32_t* parent, std::uint32_t a, std::uint32_t b) noexcept {
+  for (;;) {
+    std::uint32_t ra = uf_find(parent, a), rb = uf_find(parent, b);
+    if (ra == rb) return;
+    if (ra > rb) std::swap(ra, rb);
+    std::uint32_t expect = rb;  // link the larger root under the smaller one, if still a root
+    if (std::atomic_ref<std::uint32_t>(parent[rb]).compare_exchange_strong(expect, ra, std::memory_order_acq_rel))
+      return;
+  }
+}
+
+}  // namespace
+
 void CollisionEngine::link_edges() {
-  // Edge: gap(t_k) < b_i + b_j + 2 eps, positions at t_k (cpack_: x_i(t_k), R_i + b_i, filled by
-  // prepare). Each thread collects the edges of its static block of rows; the blocks are
-  // contiguous and in thread order, so the concatenation is in row order for any thread count.
-  // Wall candidates: particles that could reach a plane within the sub-interval (gap < b + 2 eps;
-  // a particle without an event flies straight and moves at most h |u| <= b).
+  // The edge graph of the sub-interval, built in one OpenMP region in which thread t of T owns
+  // the contiguous block of rows [t n / T, (t + 1) n / T) throughout and is the only one to write
+  // the degrees, rows and component sizes of its block's particles (parent_ is the identity and
+  // deg_, csize_ are zero on entry: prepare() or reset_graph() reset them):
+  //  1. edge filter over the block's half rows: edge (i, q), q > i, if gap(t_k) < b_i + b_j + 2 eps,
+  //     positions at t_k (cpack_: x_i(t_k), R_i + b_i, filled by prepare); each edge is united at
+  //     once (concurrent union-find above) and counted in its block's degrees; an edge whose q
+  //     lies in a later block (few, at the block boundaries, when the store is sorted by cell) is also listed
+  //     as a cross edge. Wall candidates: particles that could reach a plane within the
+  //     sub-interval (gap < b + 2 eps; a particle without an event flies straight and moves at
+  //     most h |u| <= b);
+  //  2. (barrier: every union is done) the earlier blocks' cross edges counted in this block's
+  //     degrees; labels flattened (parent_ = root = smallest index of the component), component
+  //     sizes counted (a member whose root lies in an earlier block is listed for that block),
+  //     rows laid out relative to the block, roots (label == own index) collected in index order;
+  //  3. (barrier) the other blocks' members counted in this block's roots' sizes; rows made
+  //     absolute (block offsets from the degree sums); both entries of every edge written by the
+  //     owner of their row (the block's edges, the earlier blocks' cross edges), and the rows
+  //     sorted: ascending index order for any thread count. Two barriers in all.
+  // label_clusters then concatenates the blocks' roots (ascending index) and wall candidates.
   const std::uint32_t* nb = nl_.data();
   const Packed* cp = cpack_.data();
   const double eps2 = 2.0 * eps_;
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
   const std::size_t nw = planes_.size();
-  for (Scratch& sc : scratch_) {
-    sc.edges.clear();
-    sc.wallc.clear();
-  }
+  ++estamp_;
+  const std::uint32_t stamp = estamp_;
+  std::uint32_t* parent = parent_.data();
+  std::uint32_t* deg = deg_.data();
+  std::uint32_t* csize = csize_.data();
+  std::uint32_t* abeg = abeg_.data();
+  std::uint32_t* aend = aend_.data();
+  const std::size_t nn = n_;
+  int nteam = 1;
 #pragma omp parallel if (par_)
   {
-    Scratch& sc = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
-#pragma omp for schedule(static)
-    for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-      const std::uint32_t i = static_cast<std::uint32_t>(ii);
+    const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+    Scratch& sc = scratch_[static_cast<std::size_t>(tid)];
+    auto block = [nn, nt](int b) {
+      return static_cast<std::uint32_t>(nn * static_cast<std::size_t>(b) / static_cast<std::size_t>(nt));
+    };
+    const std::uint32_t i0 = block(tid), i1 = block(tid + 1);
+    sc.edges.clear();
+    sc.cross.clear();
+    sc.wallc.clear();
+    sc.roots.clear();
+    sc.rroots.clear();
+    for (std::uint32_t i = i0; i < i1; ++i) {
       const Vec3d xi = cp[i].x;
       const double ci = cp[i].c + eps2;
       for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
         const std::uint32_t q = nb[e];
         const double cut = ci + cp[q].c;
-        if (norm2(dom_.separation(cp[q].x, xi)) < cut * cut)
-          sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
+        if (norm2(dom_.separation(cp[q].x, xi)) < cut * cut) {
+          const std::uint64_t pr = static_cast<std::uint64_t>(i) << 32 | q;
+          sc.edges.push_back(pr);
+          uf_unite(parent, i, q);
+          ++deg[i];
+          if (q < i1) ++deg[q];
+          else sc.cross.push_back(pr);
+        }
       }
       if (nw) {
         const double reach = bound_[i] + eps2;
@@ -490,82 +556,99 @@ void CollisionEngine::link_edges() {
         }
       }
     }
+#pragma omp barrier
+    if (tid == 0) {
+      std::size_t total = 0;
+      for (int t = 0; t < nt; ++t) total += scratch_[static_cast<std::size_t>(t)].edges.size();
+      adj_.resize(2 * total);  // nobody touches adj_ before the next barrier
+      nteam = nt;
+    }
+    for (int t = 0; t < tid; ++t)
+      for (const std::uint64_t pr : scratch_[static_cast<std::size_t>(t)].cross) {
+        const std::uint32_t q = static_cast<std::uint32_t>(pr);
+        if (q >= i0 && q < i1) ++deg[q];
+      }
+    std::uint32_t run = 0;
+    for (std::uint32_t i = i0; i < i1; ++i) {
+      if (deg[i] == 0) continue;
+      emark_[i] = stamp;
+      const std::uint32_t root = uf_find(parent, i);
+      std::atomic_ref<std::uint32_t>(parent[i]).store(root, std::memory_order_relaxed);
+      if (root >= i0) ++csize[root];
+      else sc.rroots.push_back(root);
+      abeg[i] = aend[i] = run;
+      run += deg[i];
+      if (root == i) {
+        sc.roots.push_back(i);
+        rmark_[i] = stamp;
+      }
+    }
+    sc.deg_sum = run;
+#pragma omp barrier
+    std::uint32_t base = 0;
+    for (int t = 0; t < tid; ++t) base += scratch_[static_cast<std::size_t>(t)].deg_sum;
+    for (int t = tid + 1; t < nt; ++t)
+      for (const std::uint32_t r : scratch_[static_cast<std::size_t>(t)].rroots)
+        if (r >= i0 && r < i1) ++csize[r];
+    std::uint32_t largest = 0;
+    for (const std::uint32_t r : sc.roots) largest = std::max(largest, csize[r]);
+    sc.largest_c = largest;
+    // Every write below goes to a row of this block, so no barrier is needed before the sort.
+    for (std::uint32_t i = i0; i < i1; ++i)
+      if (deg[i] != 0) {
+        abeg[i] += base;
+        aend[i] += base;
+      }
+    std::uint32_t* adj = adj_.data();
+    for (const std::uint64_t pr : sc.edges) {
+      const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
+      adj[aend[a]++] = q;
+      if (q < i1) adj[aend[q]++] = a;
+    }
+    for (int t = 0; t < tid; ++t)
+      for (const std::uint64_t pr : scratch_[static_cast<std::size_t>(t)].cross) {
+        const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
+        if (q >= i0 && q < i1) adj[aend[q]++] = a;
+      }
+    for (std::uint32_t i = i0; i < i1; ++i)
+      if (deg[i] > 1) std::sort(adj + abeg[i], adj + aend[i]);
   }
+  team_ = nteam;
+  std::size_t total = 0;
+  for (int t = 0; t < nteam; ++t) total += scratch_[static_cast<std::size_t>(t)].edges.size();
+  // The edges themselves are not kept: local restarts append theirs to epairs_ (add_edges).
   epairs_.clear();
-  wallc_.clear();
-  for (std::size_t t = 0; t < scratch_.size(); ++t) {
-    epairs_.insert(epairs_.end(), scratch_[t].edges.begin(), scratch_[t].edges.end());
-    wallc_.insert(wallc_.end(), scratch_[t].wallc.begin(), scratch_[t].wallc.end());
-  }
-  prof_.edges += epairs_.size();
+  prof_.edges += total;
 }
 
 std::size_t CollisionEngine::label_clusters() {
-  // The edge graph of epairs_ as adjacency rows (abeg_, aend_, adj_) of the particles that have
-  // an edge (emark_ == estamp_), its connected components by union-find (root = smallest index:
-  // the larger root is linked under the smaller), and the clusters to process: every component,
-  // and every wall candidate without an edge. O(edges), serial: far fewer edges than particles.
-  ++estamp_;
-  involved_.clear();
-  std::uint32_t* parent = parent_.data();
-  auto find = [parent](std::uint32_t a) {
-    while (parent[a] != a) {
-      parent[a] = parent[parent[a]];
-      a = parent[a];
-    }
-    return a;
-  };
-  for (const std::uint64_t pr : epairs_) {
-    const std::uint32_t ab[2] = {static_cast<std::uint32_t>(pr >> 32), static_cast<std::uint32_t>(pr)};
-    for (const std::uint32_t p : ab) {
-      if (emark_[p] != estamp_) {
-        emark_[p] = estamp_;
-        deg_[p] = 0;
-        parent[p] = p;
-        csize_[p] = 0;
-        involved_.push_back(p);
-      }
-      ++deg_[p];
-    }
-    std::uint32_t ra = find(ab[0]), rb = find(ab[1]);
-    if (ra != rb) {
-      if (ra > rb) std::swap(ra, rb);
-      parent[rb] = ra;
-    }
-  }
-  std::uint32_t run = 0;
-  for (const std::uint32_t p : involved_) {
-    abeg_[p] = run;
-    aend_[p] = run;
-    run += deg_[p];
-  }
-  adj_.resize(run);
-  for (const std::uint64_t pr : epairs_) {
-    const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), b = static_cast<std::uint32_t>(pr);
-    adj_[aend_[a]++] = b;
-    adj_[aend_[b]++] = a;
-  }
+  // The clusters to process: every component of link_edges' graph (its root: ascending index,
+  // block after block), then every wall candidate without an edge; and the largest component.
   roots_.clear();
   std::uint32_t largest = 0;
-  for (const std::uint32_t p : involved_) {
-    const std::uint32_t root = find(p);
-    parent[p] = root;
-    ++csize_[root];
+  for (int t = 0; t < team_; ++t) {
+    const Scratch& sc = scratch_[static_cast<std::size_t>(t)];
+    roots_.insert(roots_.end(), sc.roots.begin(), sc.roots.end());
+    largest = std::max(largest, sc.largest_c);
   }
-  for (const std::uint32_t p : involved_)
-    if (parent[p] == p) {
-      roots_.push_back(p);
-      rmark_[p] = estamp_;
-      largest = std::max(largest, csize_[p]);
-    }
-  for (const std::uint32_t p : wallc_)
-    if (emark_[p] != estamp_) {
-      roots_.push_back(p);
-      rmark_[p] = estamp_;
-    }
-  // roots_ is in an order fixed by the data (edge order, then wall candidates); the processing
-  // order does not matter anyway (independent clusters).
+  for (int t = 0; t < team_; ++t)
+    for (const std::uint32_t p : scratch_[static_cast<std::size_t>(t)].wallc)
+      if (emark_[p] != estamp_) {
+        roots_.push_back(p);
+        rmark_[p] = estamp_;
+      }
+  // The processing order does not matter (independent clusters).
   return std::max<std::size_t>(largest, 1);
+}
+
+void CollisionEngine::reset_graph() {
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
+#pragma omp parallel for schedule(static) if (par_)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    parent_[i] = static_cast<std::uint32_t>(i);
+    deg_[i] = 0;
+    csize_[i] = 0;
+  }
 }
 
 std::uint32_t CollisionEngine::root_of(std::uint32_t p) {
@@ -736,6 +819,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         }
         const double bi = h * std::max(lo, norm(b.u) + add);
         bound_[i] = bi;
+        parent_[i] = static_cast<std::uint32_t>(i);  // the edge graph's reset (link_edges)
+        deg_[i] = 0;
+        csize_[i] = 0;
         cpack_[i] = Packed{b.x, b.r + bi};
         bm = std::max(bm, bi);
         if (have) {
@@ -877,6 +963,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         for (std::uint32_t i = 0; i < n_; ++i) bmax = std::max(bmax, bound_[i]);
         prep = {kInf, bmax};
         r_top = kInf;
+        reset_graph();  // prepare() is skipped here
         continue;
       }
       break;
@@ -928,28 +1015,27 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
     // Synchronise everybody at t1 (wrap periodic axes), with the bounds and list check for k + 1.
     if (k + 2 < sync_.size()) {
       prep = prepare(k + 1, true);
-    } else {
+    } else {  // the last sync, fused with the copy back to the store and the list-reuse record
+      x_end_.resize(n_);
+      r_end_.resize(n_);
 #pragma omp parallel for schedule(static) if (par_)
       for (std::ptrdiff_t i = 0; i < n; ++i) {
         Body& b = body_[i];
         b.x = b.x + b.u * (t1 - b.t);
         b.t = t1;
         for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+        store.set_position(i, b.x);
+        store.set_velocity(i, b.u);
+        if (rot_) store.set_angular(i, spin_[i].w);
+        x_end_[i] = b.x;
+        r_end_[i] = b.r;
       }
     }
     prof_.sync += clock.lap();
   }
   prof_.subintervals += sync_.size() - 1;
   boost_ = splits > 0 ? std::ldexp(boost_, splits) : std::max(1.0, 0.9 * boost_);
-  st.max_overlap = max_overlap();
-  store_back(store);
-  x_end_.resize(n_);
-  r_end_.resize(n_);
-#pragma omp parallel for schedule(static) if (par_)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    x_end_[i] = body_[i].x;
-    r_end_[i] = body_[i].r;
-  }
+  st.max_overlap = max_overlap();  // the store, x_end_ and r_end_ were written by the last sync
   if (rec_) rec_->finish_drift();  // sorts the drift's records: thread-count independent order
   if (logs_)  // thread-count independent order
     std::sort(impacts_.begin() + static_cast<std::ptrdiff_t>(impacts_before), impacts_.end(),

@@ -41,11 +41,13 @@
 //    touch (same argument); nor can a pair of one cluster that is not an edge (same argument, as
 //    both members keep their bounds or the cluster is redone), so events are predicted, and
 //    members found, along the edges only.
-//  * Edge graph: the edge filter runs in parallel over the list's half rows and collects the
-//    edges (in row order for any thread count); the graph is then built serially in O(edges)
-//    (far fewer edges than particles): adjacency rows for the particles that have an edge, and
-//    union-find with the larger root linked under the smaller, so every component's root is its
-//    smallest index. Clusters: every component; with walls also every particle within b + 2 eps of
+//  * Edge graph: built in parallel in one OpenMP region (link_edges), each thread owning a
+//    contiguous block of particles: the edge filter over the block's half rows unites each edge's
+//    ends at once in a concurrent union-find (compare-and-swap links of the larger root under the
+//    smaller, so every component's root is its smallest index whatever the interleaving), then
+//    labels are flattened, and adjacency rows (for the particles that have an edge) are written by
+//    the owner of each row and sorted, so labels, rows and the roots' order (ascending index) are
+//    the same for any thread count. Clusters: every component; with walls also every particle within b + 2 eps of
 //    a plane (one without an event flies straight and moves at most h |u| <= b, so a particle
 //    farther away and without an edge has nothing to do). A local restart adds the violators' new
 //    edges to the graph incrementally (rows that grow move to the end of the adjacency array).
@@ -254,6 +256,10 @@ class CollisionEngine {
     std::vector<Event> best;           // predict_all: the members' first predictions
     std::vector<std::uint64_t> edges;  // link_edges: this thread's edges (lo << 32 | hi)
     std::vector<std::uint32_t> wallc;  // link_edges: this thread's wall candidates
+    std::vector<std::uint32_t> roots;  // link_edges: the component roots of this thread's block
+    std::vector<std::uint64_t> cross;  // link_edges: edges into a later thread's block
+    std::vector<std::uint32_t> rroots; // link_edges: roots (in earlier blocks) of this block's members
+    std::uint32_t deg_sum = 0, adj_base = 0, largest_c = 0;  // link_edges: block degree sum, offset, largest component
     std::vector<std::uint32_t> members, failed;
     std::vector<Violation> violations;
     std::vector<TaggedImpact> impacts;
@@ -265,10 +271,10 @@ class CollisionEngine {
   };
 
   void load(const ParticleStore& store, double t);
-  void store_back(ParticleStore& store) const;
   void rebuild_list(double bmax);
   void link_edges();
   std::size_t label_clusters();
+  void reset_graph();  // parent_ = identity, deg_ = csize_ = 0 (what link_edges expects)
   void process_all(const std::vector<std::uint32_t>& roots, double t0, double t1);
   void process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1);
   void predict(std::uint32_t p, std::uint32_t r, Scratch& sc, double t1);
@@ -324,10 +330,11 @@ class CollisionEngine {
   // and, for those, the union-find forest parent_ (flattened: the cluster label, the smallest index).
   std::vector<std::uint64_t> epairs_;
   std::vector<std::uint32_t> slot_;     // position of a particle in its cluster's member list
-  std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_, involved_, wallc_;
+  std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_;
   std::uint32_t estamp_ = 0;
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
   std::vector<std::uint32_t> parent_;
+  int team_ = 1;                        // threads of link_edges' region (blocks of its scratch)
   std::vector<std::uint8_t> flag_;
   std::vector<std::uint32_t> roots_, redo_, attempt_, csize_;
   double boost_ = 1.0;  // K multiplier learnt from cluster sizes (see header)
