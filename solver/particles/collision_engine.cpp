@@ -593,25 +593,27 @@ void CollisionEngine::link_edges() {
     std::uint32_t largest = 0;
     for (const std::uint32_t r : sc.roots) largest = std::max(largest, csize[r]);
     sc.largest_c = largest;
-    // Every write below goes to a row of this block, so no barrier is needed before the sort.
-    for (std::uint32_t i = i0; i < i1; ++i)
-      if (deg[i] != 0) {
-        abeg[i] += base;
-        aend[i] += base;
-      }
+    // Every write below goes to a row of this block (cursors relative to the block's offset), so
+    // no barrier is needed before the rows are made absolute and sorted.
     std::uint32_t* adj = adj_.data();
+    std::uint32_t* ab = adj + base;
     for (const std::uint64_t pr : sc.edges) {
       const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
-      adj[aend[a]++] = q;
-      if (q < i1) adj[aend[q]++] = a;
+      ab[aend[a]++] = q;
+      if (q < i1) ab[aend[q]++] = a;
     }
     for (int t = 0; t < tid; ++t)
       for (const std::uint64_t pr : scratch_[static_cast<std::size_t>(t)].cross) {
         const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
-        if (q >= i0 && q < i1) adj[aend[q]++] = a;
+        if (q >= i0 && q < i1) ab[aend[q]++] = a;
       }
-    for (std::uint32_t i = i0; i < i1; ++i)
-      if (deg[i] > 1) std::sort(adj + abeg[i], adj + aend[i]);
+    for (std::uint32_t i = i0; i < i1; ++i) {
+      const std::uint32_t d = deg[i];
+      if (d == 0) continue;
+      abeg[i] += base;
+      aend[i] += base;
+      if (d > 1) std::sort(adj + abeg[i], adj + aend[i]);
+    }
   }
   team_ = nteam;
   std::size_t total = 0;
