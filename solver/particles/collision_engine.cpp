@@ -480,6 +480,21 @@ inline void uf_unite(std::uint32_t* parent, std::uint32_t a, std::uint32_t b) no
   }
 }
 
+// Ascending sort of one adjacency row: rows are short (a few entries), where insertion sort
+// beats a call to std::sort.
+inline void sort_row(std::uint32_t* a, std::uint32_t d) noexcept {
+  if (d > 16) {
+    std::sort(a, a + d);
+    return;
+  }
+  for (std::uint32_t k = 1; k < d; ++k) {
+    const std::uint32_t v = a[k];
+    std::uint32_t m = k;
+    for (; m > 0 && a[m - 1] > v; --m) a[m] = a[m - 1];
+    a[m] = v;
+  }
+}
+
 }  // namespace
 
 void CollisionEngine::link_edges() {
@@ -612,7 +627,7 @@ void CollisionEngine::link_edges() {
       if (d == 0) continue;
       abeg[i] += base;
       aend[i] += base;
-      if (d > 1) std::sort(adj + abeg[i], adj + aend[i]);
+      if (d > 1) sort_row(adj + abeg[i], d);
     }
   }
   team_ = nteam;
