@@ -658,6 +658,130 @@ std::size_t CollisionEngine::label_clusters() {
   return std::max<std::size_t>(largest, 1);
 }
 
+// One thread (par_ false): the edge graph of the engine before the parallel build, serial in
+// O(edges): the same components and labels (root = smallest index), the rows in edge order and the
+// roots in first-edge order instead of ascending (neither order changes a result: clusters are
+// independent, and every event choice is a minimum in the total event order). It leaves parent_
+// as the identity outside the graph (prepare resets it before every link_edges anyway).
+void CollisionEngine::link_edges_serial() {
+  // Edge: gap(t_k) < b_i + b_j + 2 eps, positions at t_k (cpack_: x_i(t_k), R_i + b_i, filled by
+  // prepare). Each thread collects the edges of its static block of rows; the blocks are
+  // contiguous and in thread order, so the concatenation is in row order for any thread count.
+  // Wall candidates: particles that could reach a plane within the sub-interval (gap < b + 2 eps;
+  // a particle without an event flies straight and moves at most h |u| <= b).
+  const std::uint32_t* nb = nl_.data();
+  const Packed* cp = cpack_.data();
+  const double eps2 = 2.0 * eps_;
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
+  const std::size_t nw = planes_.size();
+  for (Scratch& sc : scratch_) {
+    sc.edges.clear();
+    sc.wallc.clear();
+  }
+#pragma omp parallel if (par_)
+  {
+    Scratch& sc = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+      const std::uint32_t i = static_cast<std::uint32_t>(ii);
+      const Vec3d xi = cp[i].x;
+      const double ci = cp[i].c + eps2;
+      for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
+        const std::uint32_t q = nb[e];
+        const double cut = ci + cp[q].c;
+        if (norm2(dom_.separation(cp[q].x, xi)) < cut * cut)
+          sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
+      }
+      if (nw) {
+        const double reach = bound_[i] + eps2;
+        const double ri = body_[i].r;
+        for (std::size_t w = 0; w < nw; ++w) {
+          const WallPlane& pl = planes_[w];
+          if (dot(pl.normal, xi) - pl.offset - ri < reach) {
+            sc.wallc.push_back(i);
+            break;
+          }
+        }
+      }
+    }
+  }
+  epairs_.clear();
+  wallc_.clear();
+  for (std::size_t t = 0; t < scratch_.size(); ++t) {
+    epairs_.insert(epairs_.end(), scratch_[t].edges.begin(), scratch_[t].edges.end());
+    wallc_.insert(wallc_.end(), scratch_[t].wallc.begin(), scratch_[t].wallc.end());
+  }
+  prof_.edges += epairs_.size();
+}
+
+std::size_t CollisionEngine::label_clusters_serial() {
+  // The edge graph of epairs_ as adjacency rows (abeg_, aend_, adj_) of the particles that have
+  // an edge (emark_ == estamp_), its connected components by union-find (root = smallest index:
+  // the larger root is linked under the smaller), and the clusters to process: every component,
+  // and every wall candidate without an edge. O(edges), serial: far fewer edges than particles.
+  ++estamp_;
+  involved_.clear();
+  std::uint32_t* parent = parent_.data();
+  auto find = [parent](std::uint32_t a) {
+    while (parent[a] != a) {
+      parent[a] = parent[parent[a]];
+      a = parent[a];
+    }
+    return a;
+  };
+  for (const std::uint64_t pr : epairs_) {
+    const std::uint32_t ab[2] = {static_cast<std::uint32_t>(pr >> 32), static_cast<std::uint32_t>(pr)};
+    for (const std::uint32_t p : ab) {
+      if (emark_[p] != estamp_) {
+        emark_[p] = estamp_;
+        deg_[p] = 0;
+        parent[p] = p;
+        csize_[p] = 0;
+        involved_.push_back(p);
+      }
+      ++deg_[p];
+    }
+    std::uint32_t ra = find(ab[0]), rb = find(ab[1]);
+    if (ra != rb) {
+      if (ra > rb) std::swap(ra, rb);
+      parent[rb] = ra;
+    }
+  }
+  std::uint32_t run = 0;
+  for (const std::uint32_t p : involved_) {
+    abeg_[p] = run;
+    aend_[p] = run;
+    run += deg_[p];
+  }
+  adj_.resize(run);
+  for (const std::uint64_t pr : epairs_) {
+    const std::uint32_t a = static_cast<std::uint32_t>(pr >> 32), b = static_cast<std::uint32_t>(pr);
+    adj_[aend_[a]++] = b;
+    adj_[aend_[b]++] = a;
+  }
+  roots_.clear();
+  std::uint32_t largest = 0;
+  for (const std::uint32_t p : involved_) {
+    const std::uint32_t root = find(p);
+    parent[p] = root;
+    ++csize_[root];
+  }
+  for (const std::uint32_t p : involved_)
+    if (parent[p] == p) {
+      roots_.push_back(p);
+      rmark_[p] = estamp_;
+      largest = std::max(largest, csize_[p]);
+    }
+  for (const std::uint32_t p : wallc_)
+    if (emark_[p] != estamp_) {
+      roots_.push_back(p);
+      rmark_[p] = estamp_;
+    }
+  // roots_ is in an order fixed by the data (edge order, then wall candidates); the processing
+  // order does not matter anyway (independent clusters).
+  return std::max<std::size_t>(largest, 1);
+}
+
 void CollisionEngine::reset_graph() {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
 #pragma omp parallel for schedule(static) if (par_)
@@ -889,8 +1013,14 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         r_top = prep.second + eps2;  // D = 0 right after the build
       }
       prof_.list += clock.lap();
-      link_edges();
-      const std::size_t largest = label_clusters();
+      std::size_t largest = 0;
+      if (par_) {
+        link_edges();
+        largest = label_clusters();
+      } else {
+        link_edges_serial();
+        largest = label_clusters_serial();
+      }
       prof_.clusters += clock.lap();
       if (largest > too_large && sync_.size() - 1 < max_rounds) {
         // Re-plan the rest of the drift with half the sub-interval length; nothing has moved yet.

@@ -274,6 +274,8 @@ class CollisionEngine {
   void rebuild_list(double bmax);
   void link_edges();
   std::size_t label_clusters();
+  void link_edges_serial();  // one thread: the O(edges) serial graph (no atomics, no O(N) passes)
+  std::size_t label_clusters_serial();
   void reset_graph();  // parent_ = identity, deg_ = csize_ = 0 (what link_edges expects)
   void process_all(const std::vector<std::uint32_t>& roots, double t0, double t1);
   void process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1);
@@ -330,7 +332,7 @@ class CollisionEngine {
   // and, for those, the union-find forest parent_ (flattened: the cluster label, the smallest index).
   std::vector<std::uint64_t> epairs_;
   std::vector<std::uint32_t> slot_;     // position of a particle in its cluster's member list
-  std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_;
+  std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_, involved_, wallc_;
   std::uint32_t estamp_ = 0;
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
   std::vector<std::uint32_t> parent_;
