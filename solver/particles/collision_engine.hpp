@@ -47,7 +47,10 @@
 //    smaller, so every component's root is its smallest index whatever the interleaving), then
 //    labels are flattened, and adjacency rows (for the particles that have an edge) are written by
 //    the owner of each row and sorted, so labels, rows and the roots' order (ascending index) are
-//    the same for any thread count. Clusters: every component; with walls also every particle within b + 2 eps of
+//    the same for any team size. On one thread (par_ false) the serial O(edges) build is used
+//    instead (union-find in edge order; no atomics, no O(N) passes): the same components and
+//    labels, rows and roots in edge order, which no result depends on (clusters are independent
+//    and every event choice is a minimum in the total event order). Clusters: every component; with walls also every particle within b + 2 eps of
 //    a plane (one without an event flies straight and moves at most h |u| <= b, so a particle
 //    farther away and without an edge has nothing to do). A local restart adds the violators' new
 //    edges to the graph incrementally (rows that grow move to the end of the adjacency array).
