@@ -88,6 +88,27 @@ class CellList {
   }
   template <class F>
   void visit_stencil_cells(std::uint32_t cell, F&& f) const;
+  /// A cell's coordinates and the neighbour offsets per axis, -1..1, clipped at walls and 0 on
+  /// axes with one cell (shared by the full and the forward stencil).
+  struct StencilRange {
+    int c[3], lo[3], hi[3];
+  };
+  [[nodiscard]] StencilRange stencil_range(std::uint32_t cell) const noexcept {
+    StencilRange r{};
+    r.c[0] = static_cast<int>(cell % static_cast<std::uint32_t>(dims_[0]));
+    r.c[1] = static_cast<int>((cell / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+    r.c[2] = static_cast<int>(cell / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
+    for (int k = 0; k < 3; ++k) {
+      if (dims_[k] == 1) { r.lo[k] = r.hi[k] = 0; continue; }
+      r.lo[k] = -1;
+      r.hi[k] = 1;
+      if (!dom_.periodic(k)) {  // walls: no wrap, clip at the box
+        if (r.c[k] == 0) r.lo[k] = 0;
+        if (r.c[k] == dims_[k] - 1) r.hi[k] = 0;
+      }
+    }
+    return r;
+  }
 
   Domain dom_{};
   std::array<int, 3> dims_{1, 1, 1};
@@ -148,20 +169,10 @@ void CellList::build(const Domain& dom, std::size_t n, double reach, Pos&& pos, 
 
 template <class F>
 void CellList::visit_stencil_cells(std::uint32_t cell, F&& f) const {
-  const int cx = static_cast<int>(cell % static_cast<std::uint32_t>(dims_[0]));
-  const int cy = static_cast<int>((cell / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
-  const int cz = static_cast<int>(cell / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
-  const int c3[3] = {cx, cy, cz};
-  int lo[3], hi[3];
-  for (int k = 0; k < 3; ++k) {
-    if (dims_[k] == 1) { lo[k] = hi[k] = 0; continue; }
-    lo[k] = -1;
-    hi[k] = 1;
-    if (!dom_.periodic(k)) {  // walls: no wrap, clip at the box
-      if (c3[k] == 0) lo[k] = 0;
-      if (c3[k] == dims_[k] - 1) hi[k] = 0;
-    }
-  }
+  const StencilRange sr = stencil_range(cell);
+  const int cx = sr.c[0], cy = sr.c[1], cz = sr.c[2];
+  const int* lo = sr.lo;
+  const int* hi = sr.hi;
   for (int dz = lo[2]; dz <= hi[2]; ++dz) {
     int z = cz + dz;
     if (z < 0) z += dims_[2]; else if (z >= dims_[2]) z -= dims_[2];
@@ -181,20 +192,10 @@ void CellList::visit_stencil_cells(std::uint32_t cell, F&& f) const {
 
 template <class F>
 void CellList::for_each_forward_cell(std::uint32_t cell, F&& f) const {
-  const int cx = static_cast<int>(cell % static_cast<std::uint32_t>(dims_[0]));
-  const int cy = static_cast<int>((cell / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
-  const int cz = static_cast<int>(cell / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
-  const int c3[3] = {cx, cy, cz};
-  int lo[3], hi[3];
-  for (int k = 0; k < 3; ++k) {
-    if (dims_[k] == 1) { lo[k] = hi[k] = 0; continue; }
-    lo[k] = -1;
-    hi[k] = 1;
-    if (!dom_.periodic(k)) {  // walls: no wrap, clip at the box
-      if (c3[k] == 0) lo[k] = 0;
-      if (c3[k] == dims_[k] - 1) hi[k] = 0;
-    }
-  }
+  const StencilRange sr = stencil_range(cell);
+  const int cx = sr.c[0], cy = sr.c[1], cz = sr.c[2];
+  const int* lo = sr.lo;
+  const int* hi = sr.hi;
   for (int dz = std::max(lo[2], 0); dz <= hi[2]; ++dz) {
     int z = cz + dz;
     if (z >= dims_[2]) z -= dims_[2];

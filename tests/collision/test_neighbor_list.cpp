@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "solver/particles/neighbor_list.hpp"
+#include "tests/support/random_cloud.hpp"
 
 using namespace sluice;
 
@@ -19,28 +20,10 @@ namespace {
 
 using PairSet = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 
-struct Cloud {
-  Domain dom;
-  std::vector<Vec3d> x;
-  std::vector<double> r;
-};
+using Cloud = test::RandomCloud;
 
 Cloud cloud(std::size_t n, int combo, bool planar, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  Cloud c;
-  c.dom.lo = {0.1, -0.2, 1.0};
-  c.dom.hi = {1.1, 0.5, 1.6};
-  for (int k = 0; k < 3; ++k) c.dom.axis[k] = (combo >> k) & 1 ? AxisKind::periodic : AxisKind::walls;
-  c.dom.planar = planar;
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3d p;
-    for (int k = 0; k < 3; ++k) p[k] = c.dom.lo[k] + c.dom.length(k) * uni(rng);
-    if (planar) p.z = 1.3;
-    c.x.push_back(p);
-    c.r.push_back(0.008 + 0.012 * uni(rng));
-  }
-  return c;
+  return test::random_cloud(n, combo, planar, seed, test::CloudBox{{0.1, -0.2, 1.0}, {1.1, 0.5, 1.6}, 1.3, 0.008, 0.012});
 }
 
 PairSet brute(const Cloud& c, double skin) {

@@ -11,33 +11,16 @@
 #include <vector>
 
 #include "solver/particles/neighbor_list.hpp"
+#include "tests/support/random_cloud.hpp"
 
 using namespace sluice;
 
 namespace {
 
-struct Cloud {
-  Domain dom;
-  std::vector<Vec3d> x;
-  std::vector<double> r;
-};
+using Cloud = test::RandomCloud;
 
 Cloud make_cloud(std::size_t n, int combo, bool planar, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  Cloud c;
-  c.dom.lo = {0.0, -0.3, 0.5};
-  c.dom.hi = {0.9, 0.4, 1.2};
-  for (int k = 0; k < 3; ++k) c.dom.axis[k] = (combo >> k) & 1 ? AxisKind::periodic : AxisKind::walls;
-  c.dom.planar = planar;
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3d p;
-    for (int k = 0; k < 3; ++k) p[k] = c.dom.lo[k] + c.dom.length(k) * uni(rng);
-    if (planar) p.z = 0.8;
-    c.x.push_back(p);
-    c.r.push_back(0.006 + 0.012 * uni(rng));
-  }
-  return c;
+  return test::random_cloud(n, combo, planar, seed, test::CloudBox{{0.0, -0.3, 0.5}, {0.9, 0.4, 1.2}, 0.8, 0.006, 0.012});
 }
 
 }  // namespace
