@@ -38,7 +38,7 @@ Coupler::Coupler(const fluid::FluidSolver& fs, const CouplingParams& params, dou
     }
     cell_vol_.assign(nc, 0.0);
     cell_b_.assign(nc, 0.0);   // semi-implicit: the matrix coefficient; explicit: the gain check
-    if (!params_.semi_implicit) cell_kappa_mass_.assign(nc, 0.0);
+    if (!params_.semi_implicit && pressure_drag_) cell_kappa_mass_.assign(nc, 0.0);
   }
 }
 
@@ -72,6 +72,7 @@ void Coupler::ensure_weights(const ParticleStore& s) {
 
 ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
   resize(s.size());
+  grad_p_ = nullptr;
   ExchangeStats st;
   if (feedback()) {
     st = deposit(fs, s);
@@ -102,9 +103,11 @@ void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
 void Coupler::pressure_accel(fluid::FluidSolver& fs, const ParticleStore& s) {
   // -grad p of the whole pressure: the solved (periodic part of the) pressure and, along
   // periodic axes, the mean gradient -drive_force that the fluid feels as a body force.
-  const std::array<fluid::CellArray, 3>& gp = fs.pressure_gradient();
+  // The pressure changes only in the fluid step (between deposit and correct): its gradient is
+  // computed once per fluid step, not at every gather.
+  if (!grad_p_) grad_p_ = &fs.pressure_gradient();
   for (int d = 0; d < dim_; ++d) {
-    transfer_.interpolate(gp[d], accel_[d]);
+    transfer_.interpolate((*grad_p_)[d], accel_[d]);
     const double drive = fs.drive_force()[d];
     for (double& a : accel_[d]) a = (drive - a) / rho_p_;
   }
@@ -194,16 +197,21 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
   if (!params_.semi_implicit) {
     // The explicit reaction's amplification factor per cell (coupler.hpp): G_c + kappa_c, with
     // G_c = sum w kappa_m / m_f,c and kappa_c = sum w m kappa / sum w m (sum w m = rho_p times the
-    // deposited volume). kappa_ is not needed after this step in the explicit mode: it is turned
-    // into m kappa in place.
-    for (std::size_t i = 0; i < n; ++i) kappa_[i] *= rho_p_ * volume_[i];
-    std::fill(cell_kappa_mass_.begin(), cell_kappa_mass_.end(), 0.0);
-    transfer_.deposit(kappa_.data(), cell_kappa_mass_);
+    // deposited volume). Without pressure_drag sum w m kappa is cell_b_ itself; with it kappa_m
+    // carries the drag share, so m kappa is deposited on its own (kappa_ is not needed after this
+    // step in the explicit mode: it is turned into m kappa in place).
+    const fluid::CellArray* km = &cell_b_;
+    if (pressure_drag_) {
+      for (std::size_t i = 0; i < n; ++i) kappa_[i] *= rho_p_ * volume_[i];
+      std::fill(cell_kappa_mass_.begin(), cell_kappa_mass_.end(), 0.0);
+      transfer_.deposit(kappa_.data(), cell_kappa_mass_);
+      km = &cell_kappa_mass_;
+    }
     const double rho_f = fs.params().rho;
     for (int c = 0; c < nc; ++c) {
       const auto k = static_cast<std::size_t>(c);
       if (topo.solid(c) || cell_vol_[k] <= 0.0) continue;
-      const double gain = cell_b_[k] / (f.alpha[k] * rho_f * g.volume(c)) + cell_kappa_mass_[k] / (rho_p_ * cell_vol_[k]);
+      const double gain = cell_b_[k] / (f.alpha[k] * rho_f * g.volume(c)) + (*km)[k] / (rho_p_ * cell_vol_[k]);
       if (gain > st.explicit_gain) {
         st.explicit_gain = gain;
         st.explicit_gain_cell = c;
@@ -228,6 +236,7 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
 }
 
 void Coupler::correct(const fluid::FluidSolver& fs, ParticleStore& s, ExchangeStats& st) {
+  grad_p_ = nullptr;   // the fluid step has changed the pressure
   if (!feedback()) return;
   const fluid::Grid& g = fs.grid();
   const fluid::FluidFields& f = fs.fields();
@@ -306,7 +315,7 @@ std::vector<std::string> Coupler::array_names() const {
     v.insert(v.end(), {"drag_impulse", "cell_drag_impulse", "cell_solid_volume", "drag_lambda", "kappa",
                        "cell_implicit_coefficient"});
     if (params_.semi_implicit) v.push_back("fluid_u_old");
-    else v.push_back("cell_kappa_mass");
+    else if (pressure_drag_) v.push_back("cell_kappa_mass");
   }
   if (buoyancy_) v.push_back("pressure_gradient_accel");
   if (pressure_drag_) v.insert(v.end(), {"previous_drag", "drag_share"});

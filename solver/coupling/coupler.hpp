@@ -150,7 +150,9 @@ class Coupler {
   // Per cell.
   std::array<fluid::CellArray, 3> cell_j_, u_old_;
   fluid::CellArray cell_b_, cell_vol_;
-  fluid::CellArray cell_kappa_mass_;   ///< explicit reaction only: sum w m kappa, for the gain check
+  fluid::CellArray cell_kappa_mass_;   ///< explicit reaction with pressure_drag: sum w m kappa (gain check)
+  /// The fluid's pressure gradient of the current fluid step (null: not computed since the step).
+  const std::array<fluid::CellArray, 3>* grad_p_ = nullptr;
 };
 
 }  // namespace sluice::coupling
