@@ -9,23 +9,139 @@
 // cells, each with its own pair buffer and counts; then a prefix sum and a stable scatter of both
 // entries of every pair (which also gives each entry its mirror). Half the distance tests of a
 // 27-cell scan per particle and no search for the mirrors. The rows do not depend on the number
-// of threads. Rebuilding is the caller's decision; the usual
+// of threads.
+// The pair test is batched without changing which pairs are found or their order: each cell
+// gathers its candidates once (own particles, then its forward cells in the order
+// CellList::for_each_forward_cell visits them; the slots of the cells x-1, x, x+1 of a stencil
+// row are one contiguous range unless the row wraps, so this is a few block copies from a
+// structure-of-arrays copy of the cell list), and each of its particles tests the entries after
+// its own, 8 at a time with AVX-512 (a scalar loop elsewhere), writing the hits in entry order
+// without a branch on the outcome. Same IEEE operations as MinimumImage and norm2, so the same
+// bits. Rebuilding is the caller's decision; the usual
 // rule (the collision engine's) is: the list built at positions x^B holds every pair with
 // gap(t) < s_i + s_j as long as |x_i(t) - x_i^B| + s_i <= S / 2 for every particle.
 // Units: m.
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include <omp.h>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "solver/particles/cell_list.hpp"
 #include "solver/particles/domain.hpp"
 
 namespace sluice {
+
+namespace detail {
+
+/// A cell's candidates, gathered: its own particles (slot order) then the particles of its forward
+/// cells (the order of CellList::for_each_forward_cell, each cell in slot order), as structure of
+/// arrays, followed by `pad` far-away entries so that a batch of 8 may run past the end. The
+/// probe k (one of the own particles) is tested against entries k+1 .. count-1.
+struct alignas(64) Candidates {  // one per chunk; aligned: no false sharing of count
+  static constexpr std::uint32_t pad = 8;
+  /// Padding coordinate: its distance from any point of a box (|x| << 1e150) squares to about
+  /// 1e300, finite and never below a cut^2; no NaN or overflow in the padded lanes.
+  static constexpr double far = 1e150;
+  std::vector<double> x, y, z, r;
+  std::vector<std::uint32_t> id;
+  std::uint32_t count = 0;
+  /// Room for m entries, the padding, and a block of 8 copied past the end.
+  void reserve(std::uint32_t m) {
+    if (x.size() >= m + pad) return;
+    for (auto* v : {&x, &y, &z, &r}) v->resize(2 * (m + pad));
+    id.resize(2 * (m + pad));
+  }
+  void pad_end() noexcept {
+    for (std::uint32_t k = count; k < count + pad; ++k) {
+      x[k] = y[k] = z[k] = far;
+      r[k] = 0.0;
+      id[k] = 0;
+    }
+  }
+};
+
+/// The minimum-image set-up of the pair test (MinimumImage's len and half, and the skin).
+struct PairTest {
+  double len[3], half[3], skin;
+};
+
+/// Writes (lo << 32 | hi) for every entry j in k+1 .. c.count-1 of the gathered candidates with
+/// norm2(minimum image of x_j - x_k) < (r_k + r_j + skin)^2, in entry order, to out (which has
+/// room for c.count - k - 1 + 8 entries); returns the end. The operations are MinimumImage's and
+/// norm2's (r = a - b; per axis r - L if r > L/2, else r + L if r < -L/2; x*x + y*y + z*z;
+/// cut = (r_k + r_j) + skin), so the pairs are the scalar predicate's, bitwise. In the SIMD path
+/// the two wrap tests are masked updates of the unwrapped r: they exclude each other (L/2 >= 0,
+/// or +inf on an axis that does not wrap), as the else-if does.
+#if defined(__AVX512F__)
+inline std::uint64_t* scan_candidates(const Candidates& c, std::uint32_t k, const PairTest& t,
+                                      std::uint64_t* out) noexcept {
+  const __m512d xi = _mm512_set1_pd(c.x[k]), yi = _mm512_set1_pd(c.y[k]), zi = _mm512_set1_pd(c.z[k]);
+  const __m512d ri = _mm512_set1_pd(c.r[k]), skin = _mm512_set1_pd(t.skin);
+  const __m512d hx = _mm512_set1_pd(t.half[0]), hy = _mm512_set1_pd(t.half[1]), hz = _mm512_set1_pd(t.half[2]);
+  const __m512d nhx = _mm512_set1_pd(-t.half[0]), nhy = _mm512_set1_pd(-t.half[1]), nhz = _mm512_set1_pd(-t.half[2]);
+  const __m512d lx = _mm512_set1_pd(t.len[0]), ly = _mm512_set1_pd(t.len[1]), lz = _mm512_set1_pd(t.len[2]);
+  const __m256i vi = _mm256_set1_epi32(static_cast<int>(c.id[k]));
+  auto wrap = [](__m512d d, __m512d h, __m512d nh, __m512d len) {
+    const __mmask8 above = _mm512_cmp_pd_mask(d, h, _CMP_GT_OQ);
+    const __mmask8 below = _mm512_cmp_pd_mask(d, nh, _CMP_LT_OQ);
+    d = _mm512_mask_sub_pd(d, above, d, len);
+    return _mm512_mask_add_pd(d, below, d, len);
+  };
+  const double *px = c.x.data(), *py = c.y.data(), *pz = c.z.data(), *pr = c.r.data();
+  const std::uint32_t* pid = c.id.data();
+  for (std::uint32_t b = k + 1; b < c.count; b += 8) {
+    const __m512d dx = wrap(_mm512_sub_pd(_mm512_loadu_pd(px + b), xi), hx, nhx, lx);
+    const __m512d dy = wrap(_mm512_sub_pd(_mm512_loadu_pd(py + b), yi), hy, nhy, ly);
+    const __m512d dz = wrap(_mm512_sub_pd(_mm512_loadu_pd(pz + b), zi), hz, nhz, lz);
+    const __m512d n2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d cut = _mm512_add_pd(_mm512_add_pd(ri, _mm512_loadu_pd(pr + b)), skin);
+    const __mmask8 hit = _mm512_cmp_pd_mask(n2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    const __m256i vj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pid + b));
+    const __m512i lo = _mm512_cvtepu32_epi64(_mm256_min_epu32(vi, vj));
+    const __m512i hi = _mm512_cvtepu32_epi64(_mm256_max_epu32(vi, vj));
+    // Compress in a register and store all 8 lanes (the memory form of compress is slow on
+    // some cores); the pointer advances by the number of hits.
+    _mm512_storeu_si512(out, _mm512_maskz_compress_epi64(hit, _mm512_or_si512(_mm512_slli_epi64(lo, 32), hi)));
+    out += std::popcount(static_cast<unsigned>(hit));
+  }
+  return out;
+}
+#else
+inline std::uint64_t* scan_candidates(const Candidates& c, std::uint32_t k, const PairTest& t,
+                                      std::uint64_t* out) noexcept {
+  const double xi[3] = {c.x[k], c.y[k], c.z[k]};
+  const double ri = c.r[k];
+  const std::uint32_t i = c.id[k];
+  const double* px[3] = {c.x.data(), c.y.data(), c.z.data()};
+  for (std::uint32_t b = k + 1; b < c.count; ++b) {
+    double d[3];
+    for (int a = 0; a < 3; ++a) {
+      d[a] = px[a][b] - xi[a];
+      if (d[a] > t.half[a]) d[a] -= t.len[a];
+      else if (d[a] < -t.half[a]) d[a] += t.len[a];
+    }
+    const double cut = ri + c.r[b] + t.skin;
+    const std::uint32_t j = c.id[b];
+    // Written always, kept when it is a hit (no branch on the outcome).
+    *out = static_cast<std::uint64_t>(std::min(i, j)) << 32 | std::max(i, j);
+    out += d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut * cut;
+  }
+  return out;
+}
+#endif
+
+}  // namespace detail
 
 class NeighborList {
  public:
@@ -82,8 +198,14 @@ class NeighborList {
   CellList cells_;
   std::vector<std::uint32_t> start_, half_, nbr_, mirror_;
   std::vector<std::uint32_t> cnt_;                 // per-chunk neighbour counts, then write cursors
-  std::vector<std::vector<std::uint64_t>> bufs_;   // per-chunk pairs (lo << 32 | hi)
+  std::vector<std::vector<std::uint64_t>> bufs_;   // per-chunk pairs (lo << 32 | hi), first used_[c]
+  std::array<std::size_t, 8> used_{};
+  std::vector<std::uint32_t> blk_;                 // row blocks' entry offsets (prefix sum)
+  std::array<std::vector<double>, 4> soa_;         // x, y, z, r in slot order (+ 8 padding)
+  std::vector<std::uint32_t> sid_;                 // particle in slot order (+ 8 padding)
+  std::vector<detail::Candidates> cands_;          // per-chunk gathered candidates of a cell
 };
+
 
 template <class Pos, class Rad>
 void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& pos, Rad&& rad, bool parallel,
@@ -92,10 +214,13 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
   rows_ = rows;
   const bool full = rows == Rows::full;
   double rmax = 0.0;
-  for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, static_cast<double>(rad(i)));
-  start_.assign(n + 1, 0u);
+  const std::ptrdiff_t ni = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static) reduction(max : rmax) if (parallel && n >= 4096)
+  for (std::ptrdiff_t i = 0; i < ni; ++i) rmax = std::max(rmax, static_cast<double>(rad(static_cast<std::size_t>(i))));
+  start_.resize(n + 1);
   half_.resize(n);
   if (n == 0) {
+    start_[0] = 0;
     nbr_.clear();
     mirror_.clear();
     return;
@@ -105,94 +230,195 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
   const std::uint32_t* cstart = cells_.cell_start().data();
   const CellList::Packed* packed = cells_.packed().data();
   const std::size_t ncell = cells_.cell_count();
-  // At most 8 chunks: the per-chunk counts take 8 n bytes per chunk.
+  // At most 8 chunks: the per-chunk counts take 4 n (upper) or 8 n (full) bytes per chunk.
   const int nchunks = parallel ? std::clamp(omp_get_max_threads(), 1, 8) : 1;
   const std::size_t nc = static_cast<std::size_t>(nchunks);
   if (bufs_.size() < nc) bufs_.resize(nc);
   // Chunks are contiguous ranges of cells, so the concatenated pair sequence is the same for any
-  // number of chunks.
+  // number of chunks. The same nc blocks of rows do the prefix sum.
   auto cell_begin = [ncell, nc](std::size_t c) { return ncell * c / nc; };
-  // Per-chunk counts of lower (j < i) and upper (j > i) neighbours of every particle.
-  cnt_.assign(2 * nc * n, 0u);
-  const MinimumImage mi(dom);
-  // Pass 1: every pair once (own cell: later slots; forward half of the stencil: all slots), as
-  // (lo, hi) with lo < hi, and the chunk's counts.
-#pragma omp parallel for schedule(static, 1) if (nchunks > 1)
-  for (std::size_t c = 0; c < nc; ++c) {
-    // The chunk's buffer is a local (swapped in and out): the vectors of bufs_ share cache
-    // lines, and a push_back through one writes its end pointer (false sharing between threads
-    // made this pass as slow on 2 threads as on 1).
-    std::vector<std::uint64_t> buf;
-    buf.swap(bufs_[c]);
-    buf.clear();
-    std::uint32_t* low = cnt_.data() + 2 * c * n;
-    std::uint32_t* up = low + n;
-    auto add = [&](std::uint32_t a, std::uint32_t b) {
-      const std::uint32_t lo = std::min(a, b), hi = std::max(a, b);
-      buf.push_back(static_cast<std::uint64_t>(lo) << 32 | hi);
-      ++up[lo];
-      if (full) ++low[hi];
-    };
-    for (std::size_t cell = cell_begin(c); cell < cell_begin(c + 1); ++cell) {
-      const std::uint32_t s0 = cstart[cell], s1 = cstart[cell + 1];
-      for (std::uint32_t s = s0; s < s1; ++s) {
-        const CellList::Packed pi = packed[s];
-        const std::uint32_t i = order[s];
-        auto scan = [&](std::uint32_t b, std::uint32_t e) {
-          for (std::uint32_t s2 = b; s2 < e; ++s2) {
-            const CellList::Packed& pj = packed[s2];
-            const Vec3d r = mi(pj.x, pi.x);
-            const double cut = pi.r + pj.r + skin;
-            if (norm2(r) < cut * cut) add(i, order[s2]);
+  auto row_begin = [n, nc](std::size_t c) { return n * c / nc; };
+  // Per chunk: counts of lower (j < i, full mode only) and upper (j > i) neighbours of every
+  // particle; zeroed by the chunk's thread (in parallel, and first touched there).
+  const std::size_t cstride = full ? 2 * n : n;
+  cnt_.resize(nc * cstride);
+  for (auto& v : soa_) v.resize(n + detail::Candidates::pad);
+  sid_.resize(n + detail::Candidates::pad);
+  std::uint32_t* sid = sid_.data();
+  blk_.resize(nc + 1);
+  const double* const xs[3] = {soa_[0].data(), soa_[1].data(), soa_[2].data()};
+  const double* rs = soa_[3].data();
+  detail::PairTest test{};
+  {
+    const MinimumImage mi(dom);
+    for (int k = 0; k < 3; ++k) {
+      test.len[k] = mi.len[k];
+      test.half[k] = mi.half[k];
+    }
+    test.skin = skin;
+  }
+  if (cands_.size() < nc) cands_.resize(nc);
+  const std::ptrdiff_t nci = static_cast<std::ptrdiff_t>(nc);
+#pragma omp parallel if (nchunks > 1)
+  {
+    // 0. Positions and radii as structure of arrays in slot order (the cells' gathers copy
+    //    consecutive slots per axis).
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t s = 0; s < ni; ++s) {
+      const CellList::Packed& p = packed[s];
+      soa_[0][static_cast<std::size_t>(s)] = p.x.x;
+      soa_[1][static_cast<std::size_t>(s)] = p.x.y;
+      soa_[2][static_cast<std::size_t>(s)] = p.x.z;
+      soa_[3][static_cast<std::size_t>(s)] = p.r;
+      sid[s] = order[s];
+    }
+    // 1. Every pair once (own cell: later slots; forward half of the stencil: all slots), as
+    //    (lo, hi) with lo < hi, then the chunk's counts. Each cell gathers its candidates once
+    //    (own particles, then the forward cells in for_each_forward_cell order), so the pairs
+    //    come out in the order of a cell-by-cell scan, and each particle scans one array.
+#pragma omp for schedule(static, 1)
+    for (std::ptrdiff_t ci = 0; ci < nci; ++ci) {
+      const std::size_t c = static_cast<std::size_t>(ci);
+      // The chunk's buffer is a local (swapped in and out): the vectors of bufs_ share cache
+      // lines. It is written through a raw pointer; each cell first makes room for its worst case.
+      std::vector<std::uint64_t> buf;
+      buf.swap(bufs_[c]);
+      std::size_t used = 0;
+      detail::Candidates& cand = cands_[c];
+      for (std::size_t cell = cell_begin(c); cell < cell_begin(c + 1); ++cell) {
+        const std::uint32_t s0 = cstart[cell], s1 = cstart[cell + 1];
+        if (s0 == s1) continue;
+        // The candidate slot ranges: own cell, then the forward cells in visiting order, ranges
+        // that follow each other in slot order merged (cells x-1, x, x+1 of a stencil row are
+        // consecutive unless the row wraps).
+        std::uint32_t rb[16], re[16];
+        int nr = 1;
+        rb[0] = s0;
+        re[0] = s1;
+        cells_.for_each_forward_cell(static_cast<std::uint32_t>(cell), [&](std::uint32_t c2) {
+          const std::uint32_t b = cstart[c2], e = cstart[c2 + 1];
+          if (b == e) return;
+          if (b == re[nr - 1]) {
+            re[nr - 1] = e;
+          } else {
+            rb[nr] = b;
+            re[nr] = e;
+            ++nr;
           }
-        };
-        scan(s + 1, s1);
-        cells_.for_each_forward_cell(static_cast<std::uint32_t>(cell),
-                                     [&](std::uint32_t c2) { scan(cstart[c2], cstart[c2 + 1]); });
+        });
+        std::uint32_t m = 0;
+        for (int k = 0; k < nr; ++k) m += re[k] - rb[k];
+        cand.reserve(m);
+        // Copied in blocks of 8 (the slot arrays are padded by 8); a block that runs past its
+        // range is overwritten by the next range or by the end padding.
+        m = 0;
+        for (int k = 0; k < nr; ++k) {
+          const std::uint32_t len = re[k] - rb[k];
+          for (std::uint32_t q = 0; q < len; q += 8) {
+            std::memcpy(cand.x.data() + m + q, xs[0] + rb[k] + q, 8 * sizeof(double));
+            std::memcpy(cand.y.data() + m + q, xs[1] + rb[k] + q, 8 * sizeof(double));
+            std::memcpy(cand.z.data() + m + q, xs[2] + rb[k] + q, 8 * sizeof(double));
+            std::memcpy(cand.r.data() + m + q, rs + rb[k] + q, 8 * sizeof(double));
+            std::memcpy(cand.id.data() + m + q, sid + rb[k] + q, 8 * sizeof(std::uint32_t));
+          }
+          m += len;
+        }
+        cand.count = m;
+        cand.pad_end();
+        const std::size_t own = s1 - s0;
+        const std::size_t need = used + own * m + detail::Candidates::pad;
+        if (need > buf.size()) buf.resize(std::max(need, 2 * buf.size()));
+        std::uint64_t* out = buf.data() + used;
+        for (std::uint32_t k = 0; k < own; ++k) out = detail::scan_candidates(cand, k, test, out);
+        used = static_cast<std::size_t>(out - buf.data());
+      }
+      // Counts of lower (j < i, full mode only) and upper (j > i) neighbours of every particle,
+      // zeroed by the chunk's thread (in parallel, and first touched there).
+      std::uint32_t* cbase = cnt_.data() + c * cstride;
+      std::fill(cbase, cbase + cstride, 0u);
+      const std::uint64_t* p = buf.data();
+      const std::uint64_t* pe = p + used;
+      if (full) {
+        for (; p != pe; ++p) {
+          ++cbase[n + static_cast<std::uint32_t>(*p >> 32)];
+          ++cbase[static_cast<std::uint32_t>(*p)];
+        }
+      } else {
+        for (; p != pe; ++p) ++cbase[static_cast<std::uint32_t>(*p >> 32)];
+      }
+      bufs_[c].swap(buf);
+      used_[c] = used;
+    }
+    // 2. Row layout [lower part][upper part]; inside each part chunk c's entries follow chunk
+    //    c-1's (a stable counting sort of the pair sequence, as in CellList), so rows do not
+    //    depend on the number of chunks. Block totals, then (single) the blocks' offsets, then
+    //    each block's rows; cnt_ becomes the chunks' write cursors.
+#pragma omp for schedule(static, 1)
+    for (std::ptrdiff_t bi = 0; bi < nci; ++bi) {
+      const std::size_t b = static_cast<std::size_t>(bi);
+      std::uint32_t tot = 0;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const std::uint32_t* v = cnt_.data() + c * cstride;
+        for (std::size_t i = row_begin(b); i < row_begin(b + 1); ++i) tot += v[i];
+        if (full)
+          for (std::size_t i = row_begin(b); i < row_begin(b + 1); ++i) tot += v[n + i];
+      }
+      blk_[b + 1] = tot;
+    }
+#pragma omp single
+    {
+      blk_[0] = 0;
+      for (std::size_t b = 0; b < nc; ++b) blk_[b + 1] += blk_[b];
+      start_[n] = blk_[nc];
+      nbr_.resize(blk_[nc]);
+      mirror_.resize(full ? blk_[nc] : 0);
+    }
+#pragma omp for schedule(static, 1)
+    for (std::ptrdiff_t bi = 0; bi < nci; ++bi) {
+      const std::size_t b = static_cast<std::size_t>(bi);
+      std::uint32_t run = blk_[b];
+      std::uint32_t* cnt = cnt_.data();
+      for (std::size_t i = row_begin(b); i < row_begin(b + 1); ++i) {
+        start_[i] = run;
+        if (full)
+          for (std::size_t c = 0; c < nc; ++c) {
+            std::uint32_t& v = cnt[c * cstride + i];
+            const std::uint32_t k = v;
+            v = run;
+            run += k;
+          }
+        half_[i] = run;
+        const std::size_t uo = full ? n : 0;
+        for (std::size_t c = 0; c < nc; ++c) {
+          std::uint32_t& v = cnt[c * cstride + uo + i];
+          const std::uint32_t k = v;
+          v = run;
+          run += k;
+        }
       }
     }
-    bufs_[c].swap(buf);
-  }
-  // Row layout [lower part][upper part]; inside each part chunk c's entries follow chunk c-1's
-  // (a stable counting sort of the pair sequence, as in CellList), so rows do not depend on the
-  // number of chunks. cnt_ becomes the chunks' write cursors.
-  std::uint32_t run = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    start_[i] = run;
-    for (std::size_t c = 0; c < nc; ++c) {
-      std::uint32_t& v = cnt_[2 * c * n + i];
-      const std::uint32_t k = v;
-      v = run;
-      run += k;
-    }
-    half_[i] = run;
-    for (std::size_t c = 0; c < nc; ++c) {
-      std::uint32_t& v = cnt_[2 * c * n + n + i];
-      const std::uint32_t k = v;
-      v = run;
-      run += k;
-    }
-  }
-  start_[n] = run;
-  nbr_.resize(run);
-  mirror_.resize(full ? run : 0);
-  // Pass 2: scatter; both entries of a pair are written here, so each knows its mirror.
-#pragma omp parallel for schedule(static, 1) if (nchunks > 1)
-  for (std::size_t c = 0; c < nc; ++c) {
-    std::uint32_t* low = cnt_.data() + 2 * c * n;
-    std::uint32_t* up = low + n;
-    if (!full) {
-      for (const std::uint64_t pr : bufs_[c])
-        nbr_[up[static_cast<std::uint32_t>(pr >> 32)]++] = static_cast<std::uint32_t>(pr);
-      continue;
-    }
-    for (const std::uint64_t pr : bufs_[c]) {
-      const std::uint32_t lo = static_cast<std::uint32_t>(pr >> 32), hi = static_cast<std::uint32_t>(pr);
-      const std::uint32_t eu = up[lo]++, el = low[hi]++;
-      nbr_[eu] = hi;
-      nbr_[el] = lo;
-      mirror_[eu] = el;
-      mirror_[el] = eu;
+    // 3. Scatter; both entries of a pair are written here, so each knows its mirror.
+#pragma omp for schedule(static, 1)
+    for (std::ptrdiff_t ci = 0; ci < nci; ++ci) {
+      const std::size_t c = static_cast<std::size_t>(ci);
+      std::uint32_t* low = cnt_.data() + c * cstride;
+      std::uint32_t* up = full ? low + n : low;
+      const std::uint64_t* p = bufs_[c].data();
+      const std::uint64_t* pe = p + used_[c];
+      std::uint32_t* nb = nbr_.data();
+      if (!full) {
+        for (; p != pe; ++p) nb[up[static_cast<std::uint32_t>(*p >> 32)]++] = static_cast<std::uint32_t>(*p);
+      } else {
+        std::uint32_t* mr = mirror_.data();
+        for (; p != pe; ++p) {
+          const std::uint32_t lo = static_cast<std::uint32_t>(*p >> 32), hi = static_cast<std::uint32_t>(*p);
+          const std::uint32_t eu = up[lo]++, el = low[hi]++;
+          nb[eu] = hi;
+          nb[el] = lo;
+          mr[eu] = el;
+          mr[el] = eu;
+        }
+      }
     }
   }
 }
