@@ -113,8 +113,10 @@ class CellList {
     for (int k = 2; k >= 0; --k) {
       int ik = static_cast<int>(std::floor((x[k] - dom_.lo[k]) * inv_h_[k]));
       if (dom_.periodic(k)) {  // unwrapped coordinate: bin its image inside the box
-        ik %= dims_[k];
-        if (ik < 0) ik += dims_[k];
+        if (ik < 0 || ik >= dims_[k]) {  // rare (mid-drift, outside the box): skip the division
+          ik %= dims_[k];
+          if (ik < 0) ik += dims_[k];
+        }
       } else {
         ik = std::clamp(ik, 0, dims_[k] - 1);
       }
@@ -173,7 +175,8 @@ void CellList::build(const Domain& dom, std::size_t n, double reach, Pos&& pos, 
 #pragma omp parallel for schedule(static) if (nchunks > 1)
   for (int c = 0; c < nchunks; ++c) {
     std::uint32_t* cnt = counts_.data() + static_cast<std::size_t>(c) * nc;
-    for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
+    const std::size_t i1 = chunk_begin(c + 1);
+    for (std::size_t i = chunk_begin(c); i < i1; ++i) {
       const std::uint32_t cell = cell_index(pos(i));
       cell_of_[i] = cell;
       ++cnt[cell];
@@ -194,7 +197,8 @@ void CellList::build(const Domain& dom, std::size_t n, double reach, Pos&& pos, 
 #pragma omp parallel for schedule(static) if (nchunks > 1)
   for (int c = 0; c < nchunks; ++c) {
     std::uint32_t* off = counts_.data() + static_cast<std::size_t>(c) * nc;
-    for (std::size_t i = chunk_begin(c); i < chunk_begin(c + 1); ++i) {
+    const std::size_t i1 = chunk_begin(c + 1);
+    for (std::size_t i = chunk_begin(c); i < i1; ++i) {
       const std::uint32_t s = off[cell_of_[i]]++;
       order_[s] = static_cast<std::uint32_t>(i);
       slot_[i] = s;

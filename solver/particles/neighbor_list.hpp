@@ -200,7 +200,7 @@ class NeighborList {
   std::vector<std::uint32_t> cnt_;                 // per-chunk neighbour counts, then write cursors
   std::vector<std::vector<std::uint64_t>> bufs_;   // per-chunk pairs (lo << 32 | hi), first used_[c]
   std::array<std::size_t, 8> used_{};
-  std::vector<std::uint32_t> blk_;                 // row blocks' entry offsets (prefix sum)
+  std::vector<std::uint32_t> blk_;                 // row blocks' entry totals
   std::array<std::vector<double>, 4> soa_;         // x, y, z, r in slot order (+ 8 padding)
   std::vector<std::uint32_t> sid_;                 // particle in slot order (+ 8 padding)
   std::vector<detail::Candidates> cands_;          // per-chunk gathered candidates of a cell
@@ -245,7 +245,7 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
   for (auto& v : soa_) v.resize(n + detail::Candidates::pad);
   sid_.resize(n + detail::Candidates::pad);
   std::uint32_t* sid = sid_.data();
-  blk_.resize(nc + 1);
+  blk_.resize(nc);
   const double* const xs[3] = {soa_[0].data(), soa_[1].data(), soa_[2].data()};
   const double* rs = soa_[3].data();
   detail::PairTest test{};
@@ -351,8 +351,8 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
     }
     // 2. Row layout [lower part][upper part]; inside each part chunk c's entries follow chunk
     //    c-1's (a stable counting sort of the pair sequence, as in CellList), so rows do not
-    //    depend on the number of chunks. Block totals, then (single) the blocks' offsets, then
-    //    each block's rows; cnt_ becomes the chunks' write cursors.
+    //    depend on the number of chunks. Block totals, then each block's offset (the sum of the
+    //    totals before it) and rows; cnt_ becomes the chunks' write cursors.
 #pragma omp for schedule(static, 1)
     for (std::ptrdiff_t bi = 0; bi < nci; ++bi) {
       const std::size_t b = static_cast<std::size_t>(bi);
@@ -363,20 +363,22 @@ void NeighborList::build(const Domain& dom, std::size_t n, double skin, Pos&& po
         if (full)
           for (std::size_t i = row_begin(b); i < row_begin(b + 1); ++i) tot += v[n + i];
       }
-      blk_[b + 1] = tot;
+      blk_[b] = tot;
     }
-#pragma omp single
-    {
-      blk_[0] = 0;
-      for (std::size_t b = 0; b < nc; ++b) blk_[b + 1] += blk_[b];
-      start_[n] = blk_[nc];
-      nbr_.resize(blk_[nc]);
-      mirror_.resize(full ? blk_[nc] : 0);
-    }
+    // (barrier) Each block sums the totals before it itself (no extra barrier for a single);
+    // block 0 sizes the entry arrays, which nobody touches before the next barrier.
 #pragma omp for schedule(static, 1)
     for (std::ptrdiff_t bi = 0; bi < nci; ++bi) {
       const std::size_t b = static_cast<std::size_t>(bi);
-      std::uint32_t run = blk_[b];
+      std::uint32_t run = 0;
+      for (std::size_t q = 0; q < b; ++q) run += blk_[q];
+      if (b == 0) {
+        std::uint32_t total = 0;
+        for (std::size_t q = 0; q < nc; ++q) total += blk_[q];
+        start_[n] = total;
+        nbr_.resize(total);
+        mirror_.resize(full ? total : 0);
+      }
       std::uint32_t* cnt = cnt_.data();
       for (std::size_t i = row_begin(b); i < row_begin(b + 1); ++i) {
         start_[i] = run;

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <random>
 #include <vector>
 
 #include "solver/particles/neighbor_list.hpp"
@@ -162,4 +163,34 @@ TEST_CASE("neighbor list: a rebuild with fewer pairs or particles leaves no stal
     }
     CHECK(same);
   }
+}
+
+TEST_CASE("cell list: a coordinate several box lengths outside a periodic box is binned by its image") {
+  // Binning takes a fast path for indices inside the grid and the modulo otherwise. Points at the
+  // centres of a 1/64 grid of the box lie at least 1/128 of a cell from any cell boundary (for
+  // fewer than 128 cells per axis), far beyond the rounding of a shift by a few box lengths, so
+  // a shifted point must land in the cell of the unshifted one.
+  Domain dom;
+  dom.lo = {0.0, -1.0, 2.0};
+  dom.hi = {1.0, -0.5, 4.0};
+  dom.axis = {AxisKind::periodic, AxisKind::periodic, AxisKind::periodic};
+  std::mt19937_64 rng(77);
+  std::uniform_int_distribution<int> bin(0, 63);
+  const std::size_t n = 2000;
+  std::vector<Vec3d> x(n), shifted(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      x[i][k] = dom.lo[k] + dom.length(k) * (bin(rng) + 0.5) / 64.0;
+      shifted[i][k] = x[i][k] + static_cast<double>(static_cast<int>(i % 7) - 3) * dom.length(k);
+    }
+  CellList a, b;
+  auto rad = [](std::size_t) { return 0.01; };
+  a.build(dom, n, 0.05, [&](std::size_t i) { return x[i]; }, rad);
+  b.build(dom, n, 0.05, [&](std::size_t i) { return shifted[i]; }, rad);
+  REQUIRE(a.dims()[0] >= 3);  // several cells per axis, so the shift matters
+  REQUIRE(*std::max_element(a.dims().begin(), a.dims().end()) < 128);
+  bool same = true;
+  for (std::size_t i = 0; i < n; ++i) same = same && a.cell_of(i) == b.cell_of(i);
+  CHECK(same);
+  CHECK(a.order() == b.order());
 }
