@@ -270,6 +270,18 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       if (visit_[q] != vstamp_) {
         visit_[q] = vstamp_;
         mem.push_back(q);
+        // What this search and predict_all read of q, asked for now so that the members' misses
+        // overlap: a redone cluster's lines are cold (the whole sub-interval ran in between), and
+        // its search and predictions waited on them one by one (bench_collision_engine_profile,
+        // phi 0.3, margin 1.1: member search + predict_all of the redone clusters -45 %).
+        __builtin_prefetch(&touched_[q]);
+        __builtin_prefetch(&emark_[q]);
+        __builtin_prefetch(&abeg_[q]);
+        __builtin_prefetch(&aend_[q]);
+        __builtin_prefetch(&body_[q]);
+        __builtin_prefetch(&count_[q]);
+        __builtin_prefetch(&last_[q]);
+        __builtin_prefetch(&slot_[q], 1);
       }
     }
   }
@@ -1190,6 +1202,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
           for (const Violation& v : sc.violations) {
             const std::uint32_t p = v.p;
             bound_[p] = std::max(2.0 * bound_[p], margin * v.need);
+            cpack_[p].c = body_[p].r + bound_[p];  // the new-edge search below reads it
             const double rp = norm(mi_(start_x(p), x_build_[p])) + bound_[p] + eps2;
             if (rp > half_skin) {
               if (bound_[p] + eps2 > half_skin) global = true;
@@ -1197,32 +1210,35 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             }
           }
         if (global) break;
-        // New edges of the violators at their raised bounds (those not yet in the graph): against
-        // the particles that are not hot from the list (p not hot) or from a cell search around
-        // x_p(t_k) (p hot; as in find_hot_edges), and against every hot particle directly.
+        // New edges of the violators at their raised bounds (those not yet in the graph), with the
+        // edge filter's predicate on cpack_ (x(t_k) and R + b, kept current for raised bounds):
+        // against every hot particle directly, and against the particles that are not hot from a
+        // scan of the list's cell grid around x_p(t_k). A non-hot edge partner q has
+        // D_q + b_q + 2 eps <= S / 2, so its build position is within R_p + b_p + 2 eps + R_q + S / 2
+        // of x_p(t_k) (the pre-test on the grid's packed build positions; the 2 eps cover the
+        // rounding of D_q), inside the grid's reach 2 R_max + S as b_p + 2 eps <= S / 2 (checked
+        // above). (Was: the list row, its lower part by a cell query, and a test on the per-particle
+        // arrays: ~20 % more time per violator.)
         const std::size_t first_new = epairs_.size();
-        for (Scratch& sc : scratch_)
+        const Packed* cpk = cpack_.data();
+        for (const Scratch& sc : scratch_)
           for (const Violation& v : sc.violations) {
             const std::uint32_t p = v.p;
-            const Vec3d xp = start_x(p);
-            const double cp = body_[p].r + bound_[p] + eps2;
+            const Vec3d xp = cpk[p].x;
+            const double cp = cpk[p].c + eps2;
+            const double pre = cp + half_skin;
             auto test = [&](std::uint32_t q) {
-              const double cut = cp + body_[q].r + bound_[q];
-              if (!(norm2(mi_(start_x(q), xp)) < cut * cut)) return;
+              const double cut = cp + cpk[q].c;  // the edge filter's expression (link_edges)
+              if (!(norm2(mi_(cpk[q].x, xp)) < cut * cut)) return;
               bool known = false;
               if (emark_[p] == estamp_)
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
               if (!known) epairs_.push_back(static_cast<std::uint64_t>(std::min(p, q)) << 32 | std::max(p, q));
             };
-            if (hmark_[p] == hstamp_) {
-              nl_.cells().for_each_near(xp, [&](std::uint32_t q, const CellList::Packed&) {
-                if (hmark_[q] != hstamp_) test(q);
-              });
-            } else {
-              nl_.for_each_neighbor(p, [&](std::uint32_t q) {
-                if (hmark_[q] != hstamp_) test(q);
-              });
-            }
+            nl_.cells().for_each_near(xp, [&](std::uint32_t q, const CellList::Packed& pq) {
+              const double c = pre + pq.r;
+              if (norm2(mi_(pq.x, xp)) < c * c && q != p && hmark_[q] != hstamp_) test(q);
+            });
             for (const std::uint32_t q : hot_)
               if (q != p) test(q);
           }
