@@ -130,7 +130,14 @@ struct CollisionParams {
   double tc = 0.0;                     ///< TC-model duration [s]; 0 = off
   std::size_t max_events_per_step = 0; ///< 0 = automatic cap (1000 N + 1000); exceeding it throws
   double skin_fraction = 0.2;          ///< typical pair skin 2 skin_margin v_f h / d_min (sets K)
-  double skin_margin = 1.5;            ///< bounds b = h max(margin v_f, |u| + (margin - 1) v_f): room for speed-ups
+  /// Bounds b = h max(margin v_f, |u| + (margin - 1) v_f): room for speed-ups. A smaller margin
+  /// means fewer sub-intervals (the cluster-size rule sets K) but more local restarts:
+  /// bench_collision_engine_profile phi 0.3, one thread, 1.5 / 1.45 / 1.4 / 1.35 / 1.3 / 1.25 gave
+  /// K 10 / 9.8 / 8 / 7.8 / 7.8 / 8.4 and 189 / 177 / 165 / 172 / 187 / 178 ms per drift (medians;
+  /// two threads 1.5 / 1.4: 122 / 104); at phi 0.05 (K = 3 either way) no difference. 1.35
+  /// rather than 1.4: within the noise as fast, and with 1.4 the chaotic settling run of
+  /// test_polydisperse happened to end with one light sphere above that test's energy bound.
+  double skin_margin = 1.35;
   double speed_floor = 1.0;            ///< v_f / rms speed: the least speed a bound allows for
   double max_bound_fraction = 0.5;     ///< the fastest particle's bound / d_min (also sets K)
   double neighbor_skin = 0.8;          ///< Verlet-list skin S / d_max (at least 4 b_max); 0.8 measured best at phi 0.3
