@@ -1208,6 +1208,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
               if (bound_[p] + eps2 > half_skin) global = true;
               mark_hot(p);
             }
+            if (hmark_[p] == hstamp_) ++prof_.hot_violators;
           }
         if (global) break;
         // New edges of the violators at their raised bounds (those not yet in the graph), with the

@@ -176,7 +176,8 @@ struct WallImpact {
 struct EngineProfile {
   double list = 0, clusters = 0, events = 0, local_restarts = 0, sync = 0, other = 0;
   std::size_t drifts = 0, subintervals = 0, list_builds = 0, processed_clusters = 0, failed_clusters = 0,
-              global_restarts = 0, edges = 0, hot = 0, hot_edges = 0;
+              global_restarts = 0, edges = 0, hot = 0, hot_edges = 0,
+              hot_violators = 0;  // violators of local restarts that were or became hot
 };
 
 struct DriftStats {
