@@ -7,44 +7,14 @@
 // found (pairs missing from the list), and fewer list builds than drifts.
 #include <doctest/doctest.h>
 
-#include <omp.h>
-
 #include <vector>
 
-#include "solver/particles/collision_engine.hpp"
-#include "solver/particles/event_reference.hpp"
-#include "tests/collision/collision_fixtures.hpp"
+#include "tests/collision/engine_runs.hpp"
 
 using namespace sluice;
 using sluice::test::SceneSpec;
 
 namespace {
-
-struct Run {
-  ParticleStore store;
-  DriftStats st;
-  EngineProfile prof;
-  std::vector<std::vector<double>> syncs;
-};
-
-Run run_engine(const test::Scene& sc, const CollisionParams& cp, double dt, int steps, int threads) {
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(threads);
-  CollisionEngine eng(sc.dom, cp);
-  Run r{sc.store, {}, {}, {}};
-  for (int k = 0; k < steps; ++k) {
-    const DriftStats d = eng.drift(r.store, k * dt, dt);
-    r.st.pp_collisions += d.pp_collisions;
-    r.st.wall_collisions += d.wall_collisions;
-    r.st.restarts += d.restarts;
-    r.st.rounds += d.rounds;
-    r.st.list_builds += d.list_builds;
-    r.syncs.push_back(eng.sync_times());
-  }
-  r.prof = eng.profile();
-  omp_set_num_threads(saved);
-  return r;
-}
 
 void check_hot_scene(test::Scene sc, double fast) {
   // Eight spheres `fast` times faster than the rest (per component): they pass half the Verlet
@@ -56,17 +26,11 @@ void check_hot_scene(test::Scene sc, double fast) {
   cp.parallel_min_particles = 0;  // the parallel code paths at this size
   const double dt = 2e-5;
   const int steps = 24;
-  const Run one = run_engine(sc, cp, dt, steps, 1);
-  const Run two = run_engine(sc, cp, dt, steps, 2);
+  const test::EngineRun one = test::run_engine(sc, cp, dt, steps, 1);
+  const test::EngineRun two = test::run_engine(sc, cp, dt, steps, 2);
 
-  EventReference ref(sc.dom, cp);
-  ParticleStore rs = sc.store;
   DriftStats rst{};
-  for (int k = 0; k < steps; ++k) {
-    const DriftStats d = ref.drift(rs, one.syncs[static_cast<std::size_t>(k)]);
-    rst.pp_collisions += d.pp_collisions;
-    rst.wall_collisions += d.wall_collisions;
-  }
+  const ParticleStore rs = test::run_reference(sc, cp, one, rst);
   MESSAGE("N=" << sc.store.size() << " pp=" << one.st.pp_collisions << " wall=" << one.st.wall_collisions
                 << " list builds=" << one.st.list_builds << " hot (sum over sub-intervals)=" << one.prof.hot
                 << " hot edges=" << one.prof.hot_edges << " restarts=" << one.st.restarts);
