@@ -28,7 +28,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Fixed block size of the deterministic floating-point sums (independent of the thread count).
 constexpr std::size_t kSumBlock = 4096;
 // Fewest clusters for which process_all opens a parallel region.
-constexpr std::ptrdiff_t kParallelMinClusters = 256;
+constexpr std::ptrdiff_t kParallelMinClusters = 64;
 
 // Min-heap comparator on the total event order (time, lo, hi): true if a comes after b.
 struct Later {
@@ -442,8 +442,10 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
     sc.violations.clear();
   }
   // A local-restart round has a few (merged, larger) clusters: below kParallelMinClusters it runs
-  // on one thread (all restart rounds together are ~2 % of a drift's work at phi 0.3, while a
-  // parallel region per round costs a scheduler time slice whenever the machine is loaded), and
+  // on one thread (a parallel region per round costs a scheduler time slice whenever the machine
+  // is loaded; at phi 0.3 a sub-interval's first round has ~130 clusters and the later ones a few:
+  // with 64 the first runs on the team, which took the restarts phase from 8.1-9.2 to 6.2-6.9 ms
+  // per drift on 2 threads in a quiet window, the same as with 16 and one region fewer per round), and
   // rounds of a few thousand are dealt one cluster at a time for balance; larger ones in chunks of
   // 128 consecutive roots (neighbouring clusters share cache lines of the per-particle arrays:
   // chunks of 16 cost 7-10 % more in the events phase on 2 threads). The
