@@ -4,6 +4,7 @@
 // sync times (the round-off of both depends on them; see test_engine_vs_reference.cpp).
 #pragma once
 
+#include <doctest/doctest.h>
 #include <omp.h>
 
 #include <cstddef>
@@ -53,6 +54,21 @@ inline ParticleStore run_reference(const Scene& sc, const CollisionParams& cp, c
     st.wall_collisions += d.wall_collisions;
   }
   return rs;
+}
+
+/// The checks every such test makes: the one-thread run equals the reference (collision counts,
+/// final state bitwise) and the two-thread run equals the one-thread run (counts, restarts,
+/// rounds, list builds, final state bitwise). Tolerance zero (see test_engine_vs_reference.cpp).
+inline void check_runs_agree(const EngineRun& one, const EngineRun& two, const ParticleStore& ref,
+                             const DriftStats& ref_st) {
+  CHECK(one.st.pp_collisions == ref_st.pp_collisions);
+  CHECK(one.st.wall_collisions == ref_st.wall_collisions);
+  CHECK(bitwise_differences(one.store, ref) == 0);
+  CHECK(two.st.pp_collisions == one.st.pp_collisions);
+  CHECK(two.st.restarts == one.st.restarts);
+  CHECK(two.st.rounds == one.st.rounds);
+  CHECK(two.st.list_builds == one.st.list_builds);
+  CHECK(bitwise_differences(two.store, one.store) == 0);
 }
 
 }  // namespace sluice::test

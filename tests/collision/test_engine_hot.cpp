@@ -38,14 +38,7 @@ void check_hot_scene(test::Scene sc, double fast) {
   CHECK(one.prof.hot > 0);
   CHECK(one.prof.hot_edges > 0);  // edges the list does not hold were needed (and found)
   CHECK(one.st.list_builds < static_cast<std::size_t>(steps) / 2);
-  CHECK(one.st.pp_collisions == rst.pp_collisions);
-  CHECK(one.st.wall_collisions == rst.wall_collisions);
-  CHECK(test::bitwise_differences(one.store, rs) == 0);
-  CHECK(two.st.pp_collisions == one.st.pp_collisions);
-  CHECK(two.st.restarts == one.st.restarts);
-  CHECK(two.st.rounds == one.st.rounds);
-  CHECK(two.st.list_builds == one.st.list_builds);
-  CHECK(test::bitwise_differences(two.store, one.store) == 0);
+  test::check_runs_agree(one, two, rs, rst);
 }
 
 }  // namespace

@@ -47,12 +47,6 @@ TEST_CASE("engine, local restarts with hot violators: polydisperse gas, walls on
   CHECK(one.st.restarts > 100);       // the case under test: many local restarts ...
   CHECK(one.prof.hot_violators > 0);  // ... some of them at hot particles
   CHECK(one.st.list_builds < static_cast<std::size_t>(steps));
-  CHECK(one.st.pp_collisions == rst.pp_collisions);
-  CHECK(one.st.wall_collisions == rst.wall_collisions);
-  CHECK(test::bitwise_differences(one.store, rs) == 0);
-  CHECK(two.st.pp_collisions == one.st.pp_collisions);
-  CHECK(two.st.restarts == one.st.restarts);
-  CHECK(two.st.rounds == one.st.rounds);
+  test::check_runs_agree(one, two, rs, rst);
   CHECK(two.prof.hot_violators == one.prof.hot_violators);
-  CHECK(test::bitwise_differences(two.store, one.store) == 0);
 }
