@@ -519,8 +519,7 @@ void CollisionEngine::find_hot_edges() {
   const double eps2 = 2.0 * eps_;
   const CellList& cl = nl_.cells();
   auto edge = [&](std::uint32_t p, std::uint32_t q) {
-    const double cut = cp[p].c + eps2 + cp[q].c;
-    if (!(norm2(mi_(cp[q].x, cp[p].x)) < cut * cut)) return;
+    if (!edge_to(cp[p].x, cp[p].c + eps2, cp[q])) return;
     const std::uint32_t lo = std::min(p, q), hi = std::max(p, q);
     if (!nl_.lists(lo, hi)) hot_edges_.push_back(static_cast<std::uint64_t>(lo) << 32 | hi);
   };
@@ -706,8 +705,7 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
         const double ci = cp[i].c + eps2;
         for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
           const std::uint32_t q = nb[e];
-          const double cut = ci + cp[q].c;
-          if (norm2(mi_(cp[q].x, xi)) < cut * cut) {
+          if (edge_to(xi, ci, cp[q])) {
             const std::uint64_t pr = static_cast<std::uint64_t>(i) << 32 | q;
             sc.edges.push_back(pr);
             uf_unite(parent, i, q);
@@ -847,8 +845,7 @@ void CollisionEngine::link_edges_serial() {
       const double ci = cp[i].c + eps2;
       for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
         const std::uint32_t q = nb[e];
-        const double cut = ci + cp[q].c;
-        if (norm2(mi_(cp[q].x, xi)) < cut * cut)
+        if (edge_to(xi, ci, cp[q]))
           sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
       }
       if (nw && within_wall_reach(i, xi, eps2)) sc.wallc.push_back(i);
@@ -1231,8 +1228,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             const double cp = cpk[p].c + eps2;
             const double pre = cp + half_skin;
             auto test = [&](std::uint32_t q) {
-              const double cut = cp + cpk[q].c;  // the edge filter's expression (link_edges)
-              if (!(norm2(mi_(cpk[q].x, xp)) < cut * cut)) return;
+              if (!edge_to(xp, cp, cpk[q])) return;
               bool known = false;
               if (emark_[p] == estamp_)
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;

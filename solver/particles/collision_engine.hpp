@@ -284,6 +284,13 @@ class CollisionEngine {
     Vec3d x;   // position at the sub-interval start t_k
     double c;  // radius + displacement bound
   };
+  /// The edge predicate, gap(t_k) < b_i + b_j + 2 eps, on cpack_ records: ci = c_i + 2 eps (hoisted
+  /// by the callers' loops over i). One expression for the edge filters, the hot particles' search
+  /// and the violators' new-edge search, so that they agree bitwise on every pair.
+  [[nodiscard]] bool edge_to(const Vec3d& xi, double ci, const Packed& q) const noexcept {
+    const double cut = ci + q.c;
+    return norm2(mi_(q.x, xi)) < cut * cut;
+  }
   struct alignas(64) Scratch {
     std::vector<Event> heap;
     std::vector<Event> best;           // predict_all: the members' first predictions

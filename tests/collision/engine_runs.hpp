@@ -56,11 +56,26 @@ inline ParticleStore run_reference(const Scene& sc, const CollisionParams& cp, c
   return rs;
 }
 
+/// One thread, two threads and the reference over the one-thread run's sync times, all from sc.
+struct Compared {
+  EngineRun one, two;
+  ParticleStore ref;
+  DriftStats ref_st;
+};
+inline Compared run_compared(const Scene& sc, const CollisionParams& cp, double dt, int steps) {
+  Compared c{run_engine(sc, cp, dt, steps, 1), run_engine(sc, cp, dt, steps, 2), {}, {}};
+  c.ref = run_reference(sc, cp, c.one, c.ref_st);
+  return c;
+}
+
 /// The checks every such test makes: the one-thread run equals the reference (collision counts,
 /// final state bitwise) and the two-thread run equals the one-thread run (counts, restarts,
 /// rounds, list builds, final state bitwise). Tolerance zero (see test_engine_vs_reference.cpp).
-inline void check_runs_agree(const EngineRun& one, const EngineRun& two, const ParticleStore& ref,
-                             const DriftStats& ref_st) {
+inline void check_runs_agree(const Compared& c) {
+  const EngineRun& one = c.one;
+  const EngineRun& two = c.two;
+  const ParticleStore& ref = c.ref;
+  const DriftStats& ref_st = c.ref_st;
   CHECK(one.st.pp_collisions == ref_st.pp_collisions);
   CHECK(one.st.wall_collisions == ref_st.wall_collisions);
   CHECK(bitwise_differences(one.store, ref) == 0);

@@ -26,11 +26,8 @@ void check_hot_scene(test::Scene sc, double fast) {
   cp.parallel_min_particles = 0;  // the parallel code paths at this size
   const double dt = 2e-5;
   const int steps = 24;
-  const test::EngineRun one = test::run_engine(sc, cp, dt, steps, 1);
-  const test::EngineRun two = test::run_engine(sc, cp, dt, steps, 2);
-
-  DriftStats rst{};
-  const ParticleStore rs = test::run_reference(sc, cp, one, rst);
+  const test::Compared c = test::run_compared(sc, cp, dt, steps);
+  const test::EngineRun& one = c.one;
   MESSAGE("N=" << sc.store.size() << " pp=" << one.st.pp_collisions << " wall=" << one.st.wall_collisions
                 << " list builds=" << one.st.list_builds << " hot (sum over sub-intervals)=" << one.prof.hot
                 << " hot edges=" << one.prof.hot_edges << " restarts=" << one.st.restarts);
@@ -38,7 +35,7 @@ void check_hot_scene(test::Scene sc, double fast) {
   CHECK(one.prof.hot > 0);
   CHECK(one.prof.hot_edges > 0);  // edges the list does not hold were needed (and found)
   CHECK(one.st.list_builds < static_cast<std::size_t>(steps) / 2);
-  test::check_runs_agree(one, two, rs, rst);
+  test::check_runs_agree(c);
 }
 
 }  // namespace

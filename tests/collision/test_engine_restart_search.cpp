@@ -35,11 +35,8 @@ TEST_CASE("engine, local restarts with hot violators: polydisperse gas, walls on
   cp.parallel_min_particles = 0;  // the parallel code paths at this size
   const double dt = 2e-5;
   const int steps = 16;
-  const test::EngineRun one = test::run_engine(sc, cp, dt, steps, 1);
-  const test::EngineRun two = test::run_engine(sc, cp, dt, steps, 2);
-
-  DriftStats rst{};
-  const ParticleStore rs = test::run_reference(sc, cp, one, rst);
+  const test::Compared c = test::run_compared(sc, cp, dt, steps);
+  const test::EngineRun& one = c.one;
   MESSAGE("N=" << sc.store.size() << " pp=" << one.st.pp_collisions << " wall=" << one.st.wall_collisions
                 << " restarts=" << one.st.restarts << " hot violators=" << one.prof.hot_violators
                 << " global restarts=" << one.prof.global_restarts << " list builds=" << one.st.list_builds);
@@ -47,6 +44,6 @@ TEST_CASE("engine, local restarts with hot violators: polydisperse gas, walls on
   CHECK(one.st.restarts > 100);       // the case under test: many local restarts ...
   CHECK(one.prof.hot_violators > 0);  // ... some of them at hot particles
   CHECK(one.st.list_builds < static_cast<std::size_t>(steps));
-  test::check_runs_agree(one, two, rs, rst);
-  CHECK(two.prof.hot_violators == one.prof.hot_violators);
+  test::check_runs_agree(c);
+  CHECK(c.two.prof.hot_violators == one.prof.hot_violators);
 }
