@@ -29,6 +29,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kSumBlock = 4096;
 // Fewest clusters for which process_all opens a parallel region.
 constexpr std::ptrdiff_t kParallelMinClusters = 64;
+// process_all's prefetch stages: how many roots ahead of the one being processed (see prefetch_ahead).
+constexpr std::ptrdiff_t kAheadRow = 6, kAheadRoot = 4, kAheadNeighbours = 2;
 
 // Min-heap comparator on the total event order (time, lo, hi): true if a comes after b.
 struct Later {
@@ -297,7 +299,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   };
   sc.largest = std::max(sc.largest, mem.size());
   ++sc.processed;
-  const std::uint32_t attempt = ++attempt_[r];
+  // The attempt number only tags staged records (a miss per cluster on attempt_ otherwise).
+  const std::uint32_t attempt = (logs_ || rec_) ? ++attempt_[r] : 0u;
   const std::size_t rec_w0 = sc.rec_wall.size(), rec_p0 = sc.rec_pair.size();
 
   std::vector<Event>& heap = sc.heap;
@@ -436,6 +439,49 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     sc.rec_segs.push_back(RecordSegment{r, attempt, rec_w0, sc.rec_wall.size(), rec_p0, sc.rec_pair.size()});
 }
 
+// Always inlined: out of line, GCC finds it free of side effects (loads and prefetches only) and
+// drops the call.
+[[gnu::always_inline]] inline void CollisionEngine::prefetch_ahead(const std::uint32_t* roots, std::ptrdiff_t c,
+                                                                   std::ptrdiff_t end) const noexcept {
+  // The clusters are latency-bound: each reads a few scattered lines per member (most clusters
+  // have 2-4 members and no event), and the member search can only ask for a member's lines once
+  // it has read the row that names it. So the lines of the clusters a few roots ahead are asked
+  // for in three stages, each reading only what the previous stage (a cluster earlier) brought in:
+  // the root's row bounds, then the root's own lines and its row, then its neighbours' lines.
+  if (c + kAheadRow < end) {
+    const std::uint32_t r = roots[c + kAheadRow];
+    __builtin_prefetch(&emark_[r]);
+    __builtin_prefetch(&abeg_[r]);
+    __builtin_prefetch(&aend_[r]);
+  }
+  if (c + kAheadRoot < end) {
+    const std::uint32_t r = roots[c + kAheadRoot];
+    __builtin_prefetch(&body_[r]);
+    __builtin_prefetch(&touched_[r]);
+    __builtin_prefetch(&visit_[r], 1);
+    __builtin_prefetch(&last_[r]);
+    __builtin_prefetch(&count_[r]);
+    if (emark_[r] == estamp_) __builtin_prefetch(&adj_[abeg_[r]]);
+  }
+  if (c + kAheadNeighbours < end) {
+    const std::uint32_t r = roots[c + kAheadNeighbours];
+    if (emark_[r] == estamp_) {
+      const std::uint32_t* nb = adj_.data();
+      for (std::uint32_t e = abeg_[r], e1 = std::min(aend_[r], abeg_[r] + 4u); e < e1; ++e) {
+        const std::uint32_t q = nb[e];
+        __builtin_prefetch(&body_[q]);
+        __builtin_prefetch(&visit_[q], 1);
+        __builtin_prefetch(&touched_[q]);
+        __builtin_prefetch(&emark_[q]);
+        __builtin_prefetch(&abeg_[q]);
+        __builtin_prefetch(&aend_[q]);
+        __builtin_prefetch(&last_[q]);
+        __builtin_prefetch(&count_[q]);
+      }
+    }
+  }
+}
+
 void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, double t0, double t1) {
   for (Scratch& sc : scratch_) {
     sc.failed.clear();
@@ -461,7 +507,10 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
   const std::ptrdiff_t chunk = nr >= 4096 ? 128 : 1;
   if (!(par_ && nr >= kParallelMinClusters)) {
     Scratch& sc = scratch_[0];
-    for (std::ptrdiff_t c = 0; c < nr; ++c) process_cluster(roots[static_cast<std::size_t>(c)], sc, t0, t1);
+    for (std::ptrdiff_t c = 0; c < nr; ++c) {
+      prefetch_ahead(roots.data(), c, nr);
+      process_cluster(roots[static_cast<std::size_t>(c)], sc, t0, t1);
+    }
     return;
   }
   struct alignas(64) Range {
@@ -484,7 +533,10 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
         const std::ptrdiff_t c0 = r.next.fetch_add(chunk, std::memory_order_relaxed);
         if (c0 >= r.end) break;
         const std::ptrdiff_t c1 = std::min(r.end, c0 + chunk);
-        for (std::ptrdiff_t c = c0; c < c1; ++c) process_cluster(roots[static_cast<std::size_t>(c)], sc, t0, t1);
+        for (std::ptrdiff_t c = c0; c < c1; ++c) {
+          prefetch_ahead(roots.data(), c, c1);
+          process_cluster(roots[static_cast<std::size_t>(c)], sc, t0, t1);
+        }
       }
     }
   }
