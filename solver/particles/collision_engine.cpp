@@ -171,6 +171,19 @@ double CollisionEngine::pair_time(std::uint32_t a, std::uint32_t b) const noexce
   return t0 + collision::pair_contact_time(r, v, A.r + B.r);
 }
 
+// What a collision of p reads and writes beyond its Body (the saved state at t_k, the spin and
+// mass, the TC clock, the bound), asked for when p's event is queued: a particle rarely collides
+// (~6 % per sub-interval in a dense gas), so these lines are cold, and the event follows soon.
+[[gnu::always_inline]] inline void CollisionEngine::prefetch_collision(std::uint32_t p) const noexcept {
+  __builtin_prefetch(&spin_[p]);
+  __builtin_prefetch(&saved_body_[p], 1);
+  if (rot_) __builtin_prefetch(&saved_w_[p], 1);
+  __builtin_prefetch(&saved_last_[p], 1);
+  __builtin_prefetch(&saved_t_last_[p], 1);
+  __builtin_prefetch(&t_last_[p]);
+  __builtin_prefetch(&bound_[p]);
+}
+
 void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc, double t1) {
   Event best{kInf, kNone, kNone, p, kNone, count_[p], 0u};
   const std::uint32_t lp = last_[p];
@@ -188,6 +201,7 @@ void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc,
   }
   predict_walls(p, best, t1);
   if (best.lo != kNone) {
+    if (best.hi < n_) prefetch_collision(best.other);  // p has just collided: its lines are in
     sc.heap.push_back(best);
     std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
   }
@@ -241,6 +255,7 @@ void CollisionEngine::predict_all(Scratch& sc, double t1) {
   }
   for (const Event& b : best)
     if (b.lo != kNone) {
+      prefetch_collision(b.owner);
       sc.heap.push_back(b);
       std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
     }
@@ -260,10 +275,27 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   // clusters merged into it) is restored to t_k first.
   std::vector<std::uint32_t>& mem = sc.members;
   mem.clear();
-  mem.push_back(r);
-  visit_[r] = vstamp_;
   const std::uint32_t* nb = adj_.data();
-  for (std::size_t k = 0; k < mem.size(); ++k) {
+  // Two members and no wall (about half the clusters of a dense gas): the root's row is its one
+  // partner q and q's row is the root. Then the general path below would predict the one pair
+  // time for both, and after that collision (if any) neither predicts again (they have just
+  // collided with each other, and there is no wall), so that collision is the only event: it is
+  // queued alone, without the member search and predict_all, and runs through the same loop
+  // (bound check, broken-bound restart and statistics unchanged).
+  std::uint32_t pair = kNone;
+  if (planes_.empty() && emark_[r] == estamp_ && aend_[r] - abeg_[r] == 1u) {
+    const std::uint32_t q = nb[abeg_[r]];
+    if (emark_[q] == estamp_ && aend_[q] - abeg_[q] == 1u) pair = q;
+  }
+  mem.push_back(r);
+  if (pair != kNone) {
+    mem.push_back(pair);
+    if (touched_[r] == stamp_) restore(r);
+    if (touched_[pair] == stamp_) restore(pair);
+  } else {
+    visit_[r] = vstamp_;
+  }
+  for (std::size_t k = 0; k < mem.size() && pair == kNone; ++k) {
     const std::uint32_t p = mem[k];
     if (touched_[p] == stamp_) restore(p);
     if (emark_[p] != estamp_) continue;  // no edge
@@ -305,7 +337,19 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
 
   std::vector<Event>& heap = sc.heap;
   heap.clear();
-  predict_all(sc, t1);
+  if (pair == kNone) {
+    predict_all(sc, t1);
+  } else {
+    const std::uint32_t i = std::min(r, pair), j = std::max(r, pair);
+    if (!(last_[i] == j && last_[j] == i)) {  // else receding: no event at all (predict_all's rule)
+      const double tt = pair_time(i, j);
+      if (tt <= t1) {
+        prefetch_collision(i);
+        prefetch_collision(j);
+        heap.push_back(Event{tt, i, j, i, j, count_[i], count_[j]});
+      }
+    }
+  }
   const std::size_t cap = params_.max_events_per_step ? params_.max_events_per_step : 1000 * n_ + 1000;
   const double tc = params_.tc;
   ClusterStats cs;
@@ -461,6 +505,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     __builtin_prefetch(&visit_[r], 1);
     __builtin_prefetch(&last_[r]);
     __builtin_prefetch(&count_[r]);
+    __builtin_prefetch(&cstats_[r], 1);
+    __builtin_prefetch(&counted_[r], 1);
     if (emark_[r] == estamp_) __builtin_prefetch(&adj_[abeg_[r]]);
   }
   if (c + kAheadNeighbours < end) {
