@@ -159,7 +159,7 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   list_ok_ = same;
 }
 
-double CollisionEngine::pair_time(std::uint32_t a, std::uint32_t b) const noexcept {
+[[gnu::always_inline]] inline double CollisionEngine::pair_time(std::uint32_t a, std::uint32_t b) const noexcept {
   // Both states brought to the later of the two local times; same expression as the reference.
   const Body& A = body_[a];
   const Body& B = body_[b];
