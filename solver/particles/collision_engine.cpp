@@ -29,7 +29,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kSumBlock = 4096;
 // Fewest clusters for which process_all opens a parallel region.
 constexpr std::ptrdiff_t kParallelMinClusters = 64;
-// process_all's prefetch stages: how many roots ahead of the one being processed (see prefetch_ahead).
+// process_all's prefetch stages: how many roots ahead of the one being processed (see
+// prefetch_ahead). 4/2/1 and 10/6/3 were as fast within the noise (bench_collision_engine_profile,
+// phi 0.3, one thread); two more stages (the neighbours' rows, then their neighbours' lines) were
+// 3-8 % slower in the events phase.
 constexpr std::ptrdiff_t kAheadRow = 6, kAheadRoot = 4, kAheadNeighbours = 2;
 
 // Min-heap comparator on the total event order (time, lo, hi): true if a comes after b.
@@ -483,8 +486,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     sc.rec_segs.push_back(RecordSegment{r, attempt, rec_w0, sc.rec_wall.size(), rec_p0, sc.rec_pair.size()});
 }
 
-// Always inlined: out of line, GCC finds it free of side effects (loads and prefetches only) and
-// drops the call.
+// Always inlined (also prefetch_collision): out of line, GCC finds such a function free of side
+// effects (loads and prefetches only) and drops the call.
 [[gnu::always_inline]] inline void CollisionEngine::prefetch_ahead(const std::uint32_t* roots, std::ptrdiff_t c,
                                                                    std::ptrdiff_t end) const noexcept {
   // The clusters are latency-bound: each reads a few scattered lines per member (most clusters
@@ -492,6 +495,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   // it has read the row that names it. So the lines of the clusters a few roots ahead are asked
   // for in three stages, each reading only what the previous stage (a cluster earlier) brought in:
   // the root's row bounds, then the root's own lines and its row, then its neighbours' lines.
+  const std::uint32_t* nb = adj_.data();
   if (c + kAheadRow < end) {
     const std::uint32_t r = roots[c + kAheadRow];
     __builtin_prefetch(&emark_[r]);
@@ -507,12 +511,11 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     __builtin_prefetch(&count_[r]);
     __builtin_prefetch(&cstats_[r], 1);
     __builtin_prefetch(&counted_[r], 1);
-    if (emark_[r] == estamp_) __builtin_prefetch(&adj_[abeg_[r]]);
+    if (emark_[r] == estamp_) __builtin_prefetch(nb + abeg_[r]);
   }
   if (c + kAheadNeighbours < end) {
     const std::uint32_t r = roots[c + kAheadNeighbours];
     if (emark_[r] == estamp_) {
-      const std::uint32_t* nb = adj_.data();
       for (std::uint32_t e = abeg_[r], e1 = std::min(aend_[r], abeg_[r] + 4u); e < e1; ++e) {
         const std::uint32_t q = nb[e];
         __builtin_prefetch(&body_[q]);
