@@ -275,7 +275,7 @@ void CollisionEngine::restore(std::uint32_t p) {
 void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1) {
   // Members: breadth-first search from the root along the edges (the cluster is connected by them).
   // A member that an earlier attempt in this sub-interval moved (this cluster's, or one of the
-  // clusters merged into it) is restored to t_k first.
+  // clusters merged into it) is restored first (to its state at its own t_i from before t_k).
   std::vector<std::uint32_t>& mem = sc.members;
   mem.clear();
   const std::uint32_t* nb = adj_.data();
@@ -322,7 +322,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       }
     }
   }
-  // State at t_k is saved on a particle's first event (most members of most clusters have none).
+  // The state from before the sub-interval (x_i, u_i at the particle's own t_i <= t_k) is saved on
+  // a particle's first event (most members of most clusters have none).
   auto touch = [this](std::uint32_t p) {
     if (touched_[p] == stamp_) return;
     touched_[p] = stamp_;
@@ -357,10 +358,12 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   const double tc = params_.tc;
   ClusterStats cs;
   // Displacement bound of the cluster assumption; false (and the need recorded) if q breaks it.
+  // The displacement is from x_q(t_k) as the edge filter saw it (cpack_, same unwrapped frame as
+  // body_: nothing wraps before the drift's end).
   bool broken = false;
   auto within = [&](std::uint32_t q) {
     const Body& b = body_[q];
-    const double need = norm(b.x - saved_body_[q].x) + norm(b.u) * (t1 - b.t);
+    const double need = norm(b.x - cpack_[q].x) + norm(b.u) * (t1 - b.t);
     if (need <= bound_[q]) return true;
     sc.violations.push_back(Violation{q, need + norm(b.u) * (b.t - t0)});
     broken = true;
@@ -469,7 +472,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       predict(j, r, sc, t1);
     }
   }
-  if (broken) {  // local restart: back to t_k; the caller raises the bound and merges
+  if (broken) {  // local restart: back to the states before t_k; the caller raises the bound and merges
     for (const std::uint32_t p : mem)
       if (touched_[p] == stamp_) restore(p);
     sc.failed.push_back(r);
@@ -594,12 +597,14 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
 void CollisionEngine::rebuild_list(double bmax) {
   // Skin: the configured one, but at least 4 b_max so that the list lasts more than one sub-interval.
   const double skin = std::max(params_.neighbor_skin * skin_scale_ * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
-  nl_.build(dom_, n_, skin, [this](std::size_t i) { return body_[i].x; },
+  // Built from x_i(t_k) (cpack_, filled by prepare; unwrapped: the cell grid bins a coordinate
+  // outside the box by its image, and the pair test is the minimum image).
+  nl_.build(dom_, n_, skin, [this](std::size_t i) { return cpack_[i].x; },
             [this](std::size_t i) { return body_[i].r; }, par_, NeighborList::Rows::upper);
   x_build_.resize(n_);
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
 #pragma omp parallel for schedule(static) if (par_)
-  for (std::ptrdiff_t i = 0; i < n; ++i) x_build_[i] = body_[i].x;
+  for (std::ptrdiff_t i = 0; i < n; ++i) x_build_[i] = cpack_[i].x;
   list_ok_ = true;
   ++prof_.list_builds;
   // D = 0 now and b_i + 2 eps <= S / 4: nobody is hot.
@@ -706,19 +711,25 @@ bool CollisionEngine::collect_hot(double bmax, const PrepArgs& pa, std::size_t n
 }
 
 inline double CollisionEngine::prepare_one(std::size_t i, const PrepArgs& a, std::vector<std::uint32_t>& hot) {
+  // x_i(t_k) on the fly: the particle keeps its own state (x_i, u_i, t_i); only the rare
+  // wrap-reach fallback (advance, see the header) synchronises it at t_k and wraps it.
   Body& b = body_[i];
+  Vec3d xk;
   if (a.advance) {
     b.x = b.x + b.u * (a.tk - b.t);
     b.t = a.tk;
     for (int ax = 0; ax < 3; ++ax) b.x[ax] = dom_.wrap(ax, b.x[ax]);
+    xk = b.x;
+  } else {
+    xk = b.x + b.u * (a.tk - b.t);
   }
   const double bi = a.h * std::max(a.lo, norm(b.u) + a.add);
   bound_[i] = bi;
   parent_[i] = static_cast<std::uint32_t>(i);  // the edge graph's reset (link_edges)
   deg_[i] = 0;
   csize_[i] = 0;
-  cpack_[i] = Packed{b.x, b.r + bi};
-  if (a.have && norm(mi_(b.x, x_build_[i])) + bi + a.eps2 > a.half_skin) hot.push_back(static_cast<std::uint32_t>(i));
+  cpack_[i] = Packed{xk, b.r + bi};
+  if (a.have && norm(mi_(xk, x_build_[i])) + bi + a.eps2 > a.half_skin) hot.push_back(static_cast<std::uint32_t>(i));
   return bi;
 }
 
@@ -776,7 +787,7 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
     };
     const std::uint32_t i0 = block(tid), i1 = block(tid + 1);
     if (pa) {
-      // 0. The fused sync (prepare): this block's particles, by the thread that filters their rows
+      // 0. The fused prepare (x(t_k), bounds, hot test): this block's particles, by the thread that filters their rows
       //    next (no separate region, and cpack_, deg_, parent_ of the block stay in its cache).
       //    b_max is a maximum (exact in any order); the blocks are contiguous and ascending in
       //    tid, so hot_ collected in thread order is ascending, as in prepare.
@@ -790,7 +801,8 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
         double bmax = 0.0;
         for (int t = 0; t < nt; ++t) bmax = std::max(bmax, scratch_[static_cast<std::size_t>(t)].bmax);
         fused_bmax_ = bmax;
-        linked = collect_hot(bmax, *pa, static_cast<std::size_t>(nt));
+        // Not linked if the list must be rebuilt or the wrap-reach fallback must synchronise.
+        linked = collect_hot(bmax, *pa, static_cast<std::size_t>(nt)) && bmax <= pa->wrap_left;
         t_prep_end_ = omp_get_wtime();
         if (linked) find_hot_edges();
       }  // implicit barrier: every thread sees linked, hot_edges_ and the whole cpack_
@@ -1171,6 +1183,15 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   d_min_ = dmin;
   l_max_ = std::max({dom_.length(0), dom_.length(1), dom_.length(2)});
   eps_ = 1e-9 * d_min_ + 1e-12 * l_max_;
+  // Wrap reach (header): positions are wrapped only at the drift's end, unless the sum of the
+  // sub-intervals' largest bounds since the last wrap (moved, plus the current sub-interval's)
+  // would pass L_p / 4 (L_p: the shortest periodic length); then everybody is synchronised at t_k
+  // and wrapped (rare fallback).
+  double l_per = kInf;
+  for (int a = 0; a < 3; ++a)
+    if (dom_.periodic(a)) l_per = std::min(l_per, dom_.length(a));
+  const double wrap_reach = 0.25 * l_per;
+  double moved = 0.0;
   const double margin = params_.skin_margin;
   const double vf = params_.speed_floor * std::sqrt(sum_u2 / static_cast<double>(n_));
   // K from the data: typical pair skin 2 margin v_f h about skin_fraction d_min, and the fastest
@@ -1206,11 +1227,11 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   // over a static schedule, so hot_ is ascending for any thread count.
   hot_cap_ = std::max(params_.hot_floor, static_cast<std::size_t>(params_.hot_fraction * static_cast<double>(n_)));
   std::vector<double>& blk = scratch_block_;
-  // advance: first synchronise everybody at t_k = sync_[k] (wrap periodic axes), fused with the
-  // bounds into one pass over the particles.
+  // Positions x_i(t_k) are computed on the fly (cpack_); advance (the wrap-reach fallback only):
+  // synchronise everybody at t_k = sync_[k] and wrap periodic axes, in the same pass.
   auto prep_args = [&](std::size_t k, bool advance) {
     return PrepArgs{sync_[k], sync_[k + 1] - sync_[k], margin * vf, (margin - 1.0) * vf, 0.5 * nl_.skin(), eps2,
-                    advance, list_ok_ && x_build_.size() == n_};
+                    wrap_reach - moved, advance, list_ok_ && x_build_.size() == n_};
   };
   auto prepare = [&](std::size_t k, bool advance) {
     const PrepArgs pa = prep_args(k, advance);
@@ -1237,23 +1258,31 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                           static_cast<std::size_t>(params_.cluster_fraction * static_cast<double>(n_)));
   const std::size_t max_rounds = 4 * static_cast<std::size_t>(params_.max_substeps);
   int splits = 0;
-  // On a team (par_), the sync at t_k (k > 0) is deferred into link_edges' region (fused_sync).
+  // On a team (par_), the prepare at t_k (k > 0) is deferred into link_edges' region (fused_sync).
   bool fused_sync = false;
   for (std::size_t k = 0; k + 1 < sync_.size(); ++k) {
     const double t0 = sync_[k];
     double t1 = sync_[k + 1];
     ++stamp_;
+    double bmax_k = 0.0;  // the largest bound of this sub-interval's final attempt (raised ones included)
     for (;;) {  // splits and global restarts (rare) loop back here
       for (Scratch& sc : scratch_) sc.done = StatSum{};
       undone_ = StatSum{};
       bool linked = false;
-      if (fused_sync) {  // the sync at t_k, the list check and the hot edges, then the graph
+      if (fused_sync) {  // the prepare at t_k, the list check and the hot edges, then the graph
         fused_sync = false;
-        const PrepArgs pa = prep_args(k, true);
+        const PrepArgs pa = prep_args(k, false);
         linked = link_edges(&pa);
         prof_.sync += clock.split(t_prep_end_);
-        if (!linked) prep = {kInf, fused_bmax_};
+        if (linked) prep = {0.0, fused_bmax_};
+        else if (fused_bmax_ <= pa.wrap_left) prep = {kInf, fused_bmax_};
+        else {  // wrap-reach fallback: synchronise at t_k (the list check is redone there)
+          prep = prepare(k, true);
+          moved = 0.0;
+          ++prof_.wrap_syncs;
+        }
       }
+      bmax_k = prep.second;
       std::size_t largest = 0;
       if (!linked) {
         if (prep.first > nl_.skin()) {
@@ -1288,7 +1317,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
 
       // Local restarts: raise the bounds of the particles that broke them, merge what they can now
       // reach, restore the merged clusters and process them again.
-      bool global = false;
+      bool global = false, wrap_now = false;
       for (;;) {
         redo_.clear();
         for (Scratch& sc : scratch_) redo_.insert(redo_.end(), sc.failed.begin(), sc.failed.end());
@@ -1303,7 +1332,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             const std::uint32_t p = v.p;
             bound_[p] = std::max(2.0 * bound_[p], margin * v.need);
             cpack_[p].c = body_[p].r + bound_[p];  // the new-edge search below reads it
-            const double rp = norm(mi_(start_x(p), x_build_[p])) + bound_[p] + eps2;
+            bmax_k = std::max(bmax_k, bound_[p]);
+            if (moved > 0.0 && bound_[p] > wrap_reach - moved) global = wrap_now = true;  // wrap-reach fallback
+            const double rp = norm(mi_(cpack_[p].x, x_build_[p])) + bound_[p] + eps2;
             if (rp > half_skin) {
               if (bound_[p] + eps2 > half_skin) global = true;
               mark_hot(p);
@@ -1374,6 +1405,12 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         ++st.restarts;
         ++prof_.global_restarts;
         ++stamp_;
+        if (wrap_now) {  // synchronise at t_k from the restored states, with fresh bounds
+          prep = prepare(k, true);
+          moved = 0.0;
+          ++prof_.wrap_syncs;
+          continue;
+        }
         double bmax = 0.0;
         for (std::uint32_t i = 0; i < n_; ++i) bmax = std::max(bmax, bound_[i]);
         prep = {kInf, bmax};
@@ -1431,11 +1468,21 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                " events in one drift (inelastic collapse? switch the TC model on with "
                                "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
     ++st.rounds;
-    // Synchronise everybody at t1 (wrap periodic axes), with the bounds and list check for k + 1.
+    moved += bmax_k;
+    // The bounds, x(t_k+1) and the list check for k + 1 (nobody is advanced, unless the wrap-reach
+    // fallback must synchronise everybody at t_k+1).
     if (k + 2 < sync_.size()) {
       if (par_) fused_sync = true;
-      else prep = prepare(k + 1, true);
-    } else {  // the last sync, fused with the copy back to the store and the list-reuse record
+      else {
+        prep = prepare(k + 1, false);
+        if (prep.second > wrap_reach - moved) {  // the fused path's test, same rounding
+          prep = prepare(k + 1, true);
+          moved = 0.0;
+          ++prof_.wrap_syncs;
+        }
+      }
+    } else {  // the drift's end: everybody advanced to t + dt and wrapped, fused with the copy back
+              // to the store and the list-reuse record
       x_end_.resize(n_);
       r_end_.resize(n_);
 #pragma omp parallel for schedule(static) if (par_)

@@ -177,7 +177,8 @@ struct EngineProfile {
   double list = 0, clusters = 0, events = 0, local_restarts = 0, sync = 0, other = 0;
   std::size_t drifts = 0, subintervals = 0, list_builds = 0, processed_clusters = 0, failed_clusters = 0,
               global_restarts = 0, edges = 0, hot = 0, hot_edges = 0,
-              hot_violators = 0;  // violators of local restarts that were or became hot
+              hot_violators = 0,  // violators of local restarts that were or became hot
+              wrap_syncs = 0;     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
 };
 
 struct DriftStats {
@@ -325,6 +326,7 @@ class CollisionEngine {
   // per particle; the same arithmetic in prepare's block pass and in link_edges' fused pass.
   struct PrepArgs {
     double tk, h, lo, add, half_skin, eps2;
+    double wrap_left;  // wrap reach left before the fallback must synchronise (drift())
     bool advance, have;
   };
   // hot_ from the first nt threads' Scratch::hot lists (in thread order: ascending), and whether
@@ -354,9 +356,6 @@ class CollisionEngine {
   /// cluster); compresses the path (serial phases only).
   std::uint32_t root_of(std::uint32_t p);
   void add_edges(std::size_t from);
-  [[nodiscard]] Vec3d start_x(std::uint32_t p) const noexcept {
-    return touched_[p] == stamp_ ? saved_body_[p].x : body_[p].x;
-  }
 
   Domain dom_;
   MinimumImage mi_;  // dom_.separation, bitwise, for the pair loops

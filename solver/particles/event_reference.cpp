@@ -38,13 +38,13 @@ struct BoxWall {
 };
 }  // namespace
 
-DriftStats EventReference::drift(ParticleStore& s, const std::vector<double>& sync) {
+DriftStats EventReference::drift(ParticleStore& s, double t, double dt) {
   constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   constexpr double inf = std::numeric_limits<double>::infinity();
   DriftStats st;
   const std::uint32_t N = static_cast<std::uint32_t>(s.size());
   if (t_last_.size() != N) t_last_.assign(N, -inf);
-  if (N == 0 || sync.size() < 2) return st;
+  if (N == 0 || !(dt > 0.0)) return st;
   const bool rot = s.fields().omega;
 
   std::vector<Vec3d> x(N), u(N), w(N);
@@ -55,7 +55,7 @@ DriftStats EventReference::drift(ParticleStore& s, const std::vector<double>& sy
     x[i] = s.position(i);
     u[i] = s.velocity(i);
     w[i] = rot ? s.angular(i) : Vec3d{};
-    tl[i] = sync.front();
+    tl[i] = t;
     rad[i] = 0.5 * d;
     mass[i] = params_.rho_p * (std::numbers::pi / 6.0) * d * d * d;  // same expression as the engine
   }
@@ -73,7 +73,7 @@ DriftStats EventReference::drift(ParticleStore& s, const std::vector<double>& sy
   std::size_t events = 0;
 
   std::priority_queue<RefEvent, std::vector<RefEvent>, RefLater> pq;
-  double t1 = sync.front();
+  const double t1 = t + dt;
   auto predict_pair = [&](std::uint32_t i, std::uint32_t j) {
     const std::uint32_t lo = std::min(i, j), hi = std::max(i, j);
     if (last[lo] == hi && last[hi] == lo) return;
@@ -101,9 +101,7 @@ DriftStats EventReference::drift(ParticleStore& s, const std::vector<double>& sy
   };
   auto tc_on = [&](std::uint32_t i, double te) { return params_.tc > 0.0 && te - t_last_[i] < params_.tc; };
 
-  for (std::size_t k = 0; k + 1 < sync.size(); ++k) {
-    t1 = sync[k + 1];
-    pq = {};
+  {  // one round over [t, t + dt]: every pair and wall predicted once, then event after event
     for (std::uint32_t i = 0; i < N; ++i) {
       for (std::uint32_t j = i + 1; j < N; ++j) predict_pair(i, j);
       predict_walls(i);
@@ -164,6 +162,7 @@ DriftStats EventReference::drift(ParticleStore& s, const std::vector<double>& sy
         predict_all_for(j);
       }
     }
+    // The drift's end: everybody advanced to t + dt and wrapped (the only wrap, as in the engine).
     for (std::uint32_t i = 0; i < N; ++i) {
       x[i] = x[i] + u[i] * (t1 - tl[i]);
       tl[i] = t1;

@@ -6,12 +6,16 @@
 // purpose: it shares only the pure kernels (kernels/collision) with the engine.
 //
 // Conventions that must agree with the engine for a bitwise comparison (collision_engine.hpp):
-// local times (a particle is advanced only at its own events and at the sync times), the total
-// event order (time, lo, hi) with walls after all particles (ordered by axis, low wall first),
-// normal from lo to hi, the "just collided with each other" exclusion, the TC rule, wrapping of
-// periodic coordinates only at sync times. The sync times are an input (the engine's
-// sync_times()); advancing everybody to a common time is physically a no-op, but it changes the
-// round-off, so the oracle must use the same ones to agree bit for bit.
+// local times (a particle's state x_i, u_i at t_i changes only at its own events, and everybody
+// is advanced to t + dt at the drift's end), the total event order (time, lo, hi) with walls after
+// all particles (ordered by axis, low wall first), normal from lo to hi, the "just collided with
+// each other" exclusion, the TC rule, wrapping of periodic coordinates only at the drift's end
+// (positions mid-drift may lie up to one drift's displacement outside the box; the minimum image
+// copes). The engine's sub-intervals (its sync_times()) are only its work plan and change no bit
+// of its result, so the oracle needs no sync times: one queue over [t, t + dt].
+// (The engine's wrap-reach fallback, which synchronises everybody at an intermediate time when a
+// drift moves particles farther than L / 8 on a periodic axis, is not mirrored: the comparison
+// holds when EngineProfile::wrap_syncs stays 0.)
 // Box walls only (no extra planes). Units: SI.
 #pragma once
 
@@ -27,9 +31,8 @@ class EventReference {
  public:
   EventReference(const Domain& domain, CollisionParams params) : dom_(domain), params_(params) {}
 
-  /// Drift over [sync.front(), sync.back()], synchronising everybody at each sync time.
-  DriftStats drift(ParticleStore& store, const std::vector<double>& sync);
-  DriftStats drift(ParticleStore& store, double t, double dt) { return drift(store, {t, t + dt}); }
+  /// Drift over [t, t + dt] (rounds = 1).
+  DriftStats drift(ParticleStore& store, double t, double dt);
 
  private:
   Domain dom_;

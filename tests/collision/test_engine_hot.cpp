@@ -2,7 +2,7 @@
 // than half the skin ("hot" particles, whose edges come from a cell search instead of the list;
 // see collision_engine.hpp): a few very fast spheres in a dense gas, 24 short drifts, against the
 // serial EventReference and across thread counts. The comparison is bitwise (tolerance zero: same
-// dynamics, same total event order, same sync times; see test_engine_vs_reference.cpp). The test
+// dynamics, same total event order; see test_engine_vs_reference.cpp). The test
 // also asserts that the case it is about happened: hot particles, edges that only the hot search
 // found (pairs missing from the list), and fewer list builds than drifts.
 #include <doctest/doctest.h>

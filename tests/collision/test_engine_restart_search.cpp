@@ -4,7 +4,7 @@
 // spheres and a displacement-bound margin of 1 (no room for speed-ups), so that many
 // clusters break their bounds, some of them at hot particles, while the Verlet list is kept
 // across drifts. Against the serial EventReference and across thread counts, bitwise (tolerance
-// zero: same dynamics, same total event order, same sync times; see test_engine_vs_reference.cpp).
+// zero: same dynamics, same total event order; see test_engine_vs_reference.cpp).
 // The test also asserts that the case it is about happened: many local restarts, hot violators,
 // and fewer list builds than drifts. (Checked when written: with the grid scan of the new-edge
 // search switched off, this test fails and every other engine test still passes.)

@@ -2,7 +2,7 @@
 // edges between blocks) against the serial EventReference, with 2 and 3 OpenMP threads forced
 // onto the parallel code paths, on a store in random order (so that many edges cross the
 // threads' row blocks, the case a store sorted by cell makes rare). The comparison is bitwise
-// (tolerance zero: same dynamics, same total event order, same sync times; see
+// (tolerance zero: same dynamics, same total event order; see
 // test_engine_vs_reference.cpp), and the 2- and 3-thread runs must agree bitwise with the
 // 1-thread run, counters included.
 #include <doctest/doctest.h>
@@ -53,7 +53,6 @@ TEST_CASE("engine, parallel edge graph on a shuffled store: 1, 2, 3 threads bitw
   const int saved = omp_get_max_threads();
 
   ParticleStore ref_store = start;
-  std::vector<std::vector<double>> syncs;
   std::vector<ParticleStore> out;
   std::vector<DriftStats> tot;
   for (const int threads : {1, 2, 3}) {
@@ -67,7 +66,6 @@ TEST_CASE("engine, parallel edge graph on a shuffled store: 1, 2, 3 threads bitw
       st.wall_collisions += d.wall_collisions;
       st.restarts += d.restarts;
       st.rounds += d.rounds;
-      if (threads == 1) syncs.push_back(eng.sync_times());
     }
     out.push_back(s);
     tot.push_back(st);
@@ -76,7 +74,7 @@ TEST_CASE("engine, parallel edge graph on a shuffled store: 1, 2, 3 threads bitw
   EventReference ref(sc.dom, cp);
   DriftStats rs{};
   for (int k = 0; k < steps; ++k) {
-    const DriftStats d = ref.drift(ref_store, syncs[static_cast<std::size_t>(k)]);
+    const DriftStats d = ref.drift(ref_store, k * dt, dt);
     rs.pp_collisions += d.pp_collisions;
     rs.wall_collisions += d.wall_collisions;
   }

@@ -1,7 +1,8 @@
 // CollisionEngine (parallel, clustered, cell list) against EventReference (serial, O(N^2)
-// predictions, one global queue) on dense random configurations. Both implement the same exact
-// dynamics with the same total event order and the same sync times, so the final states must
-// agree bit for bit: the tolerance is zero. (A bitwise match is possible because every particle
+// predictions, one global queue over the whole drift) on dense random configurations. Both
+// implement the same exact dynamics with the same total event order, and the engine's
+// sub-intervals (sync_times()) are only its work plan (no particle is advanced or wrapped at an
+// intermediate sync time), so the final states must agree bit for bit: the tolerance is zero. (A bitwise match is possible because every particle
 // sees the same sequence of floating-point operations in both; any difference in event order,
 // a missed or spurious event, or a different candidate set would show up as a mismatch.)
 #include <doctest/doctest.h>
@@ -23,6 +24,7 @@ struct Outcome {
   DriftStats eng, ref;
   std::size_t diffs;
   double max_dx;
+  std::size_t wrap_syncs;  // the engine's wrap-reach fallbacks (the comparison assumes none)
 };
 
 // Runs `steps` drifts of the same scene through both integrators, with a gravity kick between
@@ -35,7 +37,8 @@ Outcome compare(test::Scene sc, CollisionParams cp, double dt, int steps = 1, Ve
   for (int s = 0; s < steps; ++s) {
     const double t = s * dt;
     const DriftStats se = eng.drift(a, t, dt);
-    const DriftStats sr = ref.drift(b, eng.sync_times());
+    const DriftStats sr = ref.drift(b, t, dt);
+    o.wrap_syncs = eng.profile().wrap_syncs;
     o.eng.pp_collisions += se.pp_collisions;
     o.eng.wall_collisions += se.wall_collisions;
     o.eng.tc_elastic += se.tc_elastic;
@@ -63,7 +66,7 @@ void check_equal(const Outcome& o) {
   CHECK(o.eng.pp_collisions == o.ref.pp_collisions);
   CHECK(o.eng.wall_collisions == o.ref.wall_collisions);
   CHECK(o.eng.tc_elastic == o.ref.tc_elastic);
-  CHECK(o.eng.rounds == o.ref.rounds);
+  CHECK(o.wrap_syncs == 0);
   CHECK(o.eng.max_overlap == o.ref.max_overlap);
   CHECK(o.diffs == 0);
 }
@@ -215,7 +218,7 @@ TEST_CASE("engine vs reference: store edited between drifts (the Verlet list mus
           for (int k = 0; k < 3; ++k) std::swap(p->x[k][i], p->x[k][j]);  // positions only: moves
     }
     pp += eng.drift(a, s * dt, dt).pp_collisions;
-    ref.drift(b, eng.sync_times());
+    ref.drift(b, s * dt, dt);
     diffs += test::bitwise_differences(a, b);
   }
   MESSAGE("edited store: pp=" << pp << " diffs=" << diffs);
