@@ -1502,7 +1502,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   }
   prof_.subintervals += sync_.size() - 1;
   boost_ = splits > 0 ? std::ldexp(boost_, splits) : std::max(1.0, 0.9 * boost_);
-  st.max_overlap = max_overlap();  // the store, x_end_ and r_end_ were written by the last sync
+  st.max_overlap = max_overlap();  // the store, x_end_ and r_end_ were written at the drift's end
   if (rec_) rec_->finish_drift();  // sorts the drift's records: thread-count independent order
   if (logs_)  // thread-count independent order
     std::sort(impacts_.begin() + static_cast<std::ptrdiff_t>(impacts_before), impacts_.end(),

@@ -5,9 +5,15 @@
 // particle-wall collision is processed at its exact time, in time order, with the operator of
 // kernels/collision/hard_sphere.hpp and the contact times of kernels/collision/contact_time.hpp.
 //
-// Algorithm (per synchronised sub-interval [t_k, t_k+1], h = t_k+1 - t_k):
-//  * Each particle carries its own local time t_i: its state x_i is valid at t_i; it is advanced
-//    only when it takes part in an event, and everybody is advanced to t_k+1 at the end.
+// Algorithm (per sub-interval [t_k, t_k+1] of the drift's work plan, h = t_k+1 - t_k):
+//  * Each particle carries its own local time t_i: its state (x_i, u_i) is valid at t_i; it is
+//    advanced only when it takes part in an event, and everybody is advanced to t + dt (and
+//    wrapped on periodic axes) only at the END of the drift. The sync times t_k are a work plan
+//    only (the cluster sub-intervals): nobody is advanced or wrapped there, so no intermediate
+//    rounding enters the trajectories and the result does not depend on the plan (K, skin_margin,
+//    skin_fraction, boost, splits, the Verlet skin: test_engine_plan_independent). Everything that
+//    needs a common time uses x_i(t_k) = x_i + u_i (t_k - t_i), computed on the fly by prepare
+//    into cpack_ (edge filter, bounds check, hot test, list builds, violators' search).
 //  * Displacement bounds: particle i gets b_i = h max(skin_margin v_f, |u_i| + (skin_margin - 1) v_f),
 //    v_f = speed_floor * (rms speed at the start of the drift): its own flight plus room for
 //    speed-ups, with a floor so that a slow particle struck by a fast one keeps some room.
@@ -17,13 +23,15 @@
 //    its cluster with no wall needs no work at all.
 //  * Proof that clusters are independent: if every particle stays within b_i of x_i(t_k) for
 //    the whole sub-interval (checked after every event: |x_i(t_i) - x_i(t_k)| + |u_i| (t_k+1 - t_i)
-//    <= b_i, which covers the straight flight to t_k+1), then two particles i, j of different
+//    <= b_i, x_i(t_k) the cpack_ value the edge filter used, which covers the straight flight to
+//    t_k+1), then two particles i, j of different
 //    clusters are at distance >= |r_ij(t_k)| - b_i - b_j >= sigma_ij + 2 eps > sigma_ij at every t in
 //    [t_k, t_k+1]: they never touch, so the union of the clusters' isolated event sequences is an
 //    exact hard-sphere trajectory of the whole system, and since each cluster pops its events in
 //    the global total order (time, lo, hi), it is the sequence the serial reference produces. A
 //    cluster whose bound breaks stops at that event (all events before it were valid, the bound
-//    still held), is restored to t_k, and the breaking particle's bound is raised
+//    still held), is restored (each member to its state at its own t_i from before the
+//    sub-interval, saved on its first event), and the breaking particle's bound is raised
 //    (b = max(2 b, skin_margin * displacement it would need at its new speed)); the new, larger
 //    bound may create edges to other clusters, which are then restored too and merged with it
 //    (local restart); the merged clusters are processed again, until no bound breaks. The partition
@@ -68,16 +76,34 @@
 //    counts as index N + w. Ties are thus broken by index, identically in the serial reference
 //    (event_reference.hpp), which makes the comparison bitwise exact.
 //  * Global restart (rare): if a raised bound would break the Verlet-list check, every particle is
-//    restored to t_k, the list is rebuilt with a larger skin and the sub-interval is redone.
+//    restored (to its state from before t_k), the list is rebuilt at t_k with a larger skin and
+//    the sub-interval is redone.
 //  * Sub-intervals: K = ceil(boost * 2 skin_margin v_f dt / (skin_fraction d_min)), also large
 //    enough that the fastest particle's bound stays below max_bound_fraction d_min, at most
 //    max_substeps. If a sub-interval's largest cluster is too large (cluster_fraction), the rest
 //    of the drift is re-planned with half the sub-interval length before anything is processed,
 //    and boost doubles; a drift without a split lets boost decay by 10 % (never below 1). The sync
 //    times (sync_times()) depend only on the data and the engine's history, never on the thread
-//    count. Positions on periodic axes are wrapped only at sync times.
+//    count; the results depend on neither.
+//  * Periodic axes: positions are wrapped only at the drift's end, so mid-drift they may lie
+//    outside the box by what a particle moved in the drift. Every consumer copes: pair
+//    differences are the minimum image with one shift of L (exact while the raw difference is
+//    below 1.5 L), the cell grid of the list builds bins a coordinate by its image in the box,
+//    D_i = |x_i(t_k) - x_i^B| is a minimum image, max_overlap runs after the final wrap, and
+//    walls exist only on the other axes. Wrap reach: one shift is exact while no particle has
+//    moved more than L_p / 4 (L_p the shortest periodic length) since it was last wrapped; the sum
+//    of the sub-intervals' largest bounds (raised ones included) bounds that motion. A sub-interval
+//    that would take it past L_p / 4 (a long drift in a small box) first synchronises and wraps
+//    everybody at its t_k (the old behaviour; EngineProfile::wrap_syncs counts it; a violator's
+//    raised bound that would pass it makes a global restart that does so). Only then do the
+//    results depend on the plan, and EventReference (which never synchronises) is no bitwise
+//    oracle. A single sub-interval's bounds must stay below L_p / 4 (always, unless dt is absurd).
 //  * Round-off floor eps = 1e-9 d_min + 1e-12 L_max: positions carry relative errors ~1e-16 of the
-//    box size; contact times ~1e-16 of t, i.e. |u| ulp(t) << eps for t < 1e3 s.
+//    box size (mid-drift positions are within L_p / 4 of it); contact times ~1e-16 of t, i.e.
+//    |u| ulp(t) << eps for t < 1e3 s. The on-the-fly x_i(t_k) = x_i + u_i (t_k - t_i) is rounded
+//    twice (product, sum: ~2 ulp of |x| + |u| dt, ~1e-18 m in a 1 cm box), and so differs from the
+//    exact straight-line position, and from the rounded event positions along the same flight, by
+//    far less than eps: the proofs above, written for exact x(t_k), hold with the 2 eps margins.
 //
 // Degenerate contacts (PHYSICS.md section 3):
 //  * A pair (i, j) whose two members' most recent events were each other's collision is never
@@ -174,6 +200,7 @@ struct WallImpact {
 
 /// Where the engine's time goes (wall-clock seconds, accumulated since construction or reset).
 struct EngineProfile {
+  // sync: the prepares at the t_k (x_i(t_k), bounds, hot test) and the final advance, wrap and copy back.
   double list = 0, clusters = 0, events = 0, local_restarts = 0, sync = 0, other = 0;
   std::size_t drifts = 0, subintervals = 0, list_builds = 0, processed_clusters = 0, failed_clusters = 0,
               global_restarts = 0, edges = 0, hot = 0, hot_edges = 0,
@@ -218,7 +245,8 @@ class CollisionEngine {
   [[nodiscard]] const std::vector<std::uint32_t>& pp_counts() const noexcept { return pp_count_; }
   std::vector<WallImpact>& wall_impacts() noexcept { return impacts_; }
 
-  /// Sync times of the last drift: t, the sub-interval ends, t + dt.
+  /// Sync times of the last drift: t, the sub-interval ends, t + dt. A work plan only: the
+  /// results do not depend on it (unless EngineProfile::wrap_syncs grew; see the header).
   [[nodiscard]] const std::vector<double>& sync_times() const noexcept { return sync_; }
   /// Wall planes: the box walls of the non-periodic axes (not z when planar), then extra planes.
   [[nodiscard]] const std::vector<WallPlane>& planes() const noexcept { return planes_; }
@@ -282,7 +310,7 @@ class CollisionEngine {
     void add(const ClusterStats& c) noexcept { pp += c.pp; wall += c.wall; tc += c.tc; events += c.events; }
   };
   struct Packed {
-    Vec3d x;   // position at the sub-interval start t_k
+    Vec3d x;   // x_i(t_k) = x_i + u_i (t_k - t_i) at the sub-interval start (prepare; body_ keeps x_i at t_i)
     double c;  // radius + displacement bound
   };
   /// The edge predicate, gap(t_k) < b_i + b_j + 2 eps, on cpack_ records: ci = c_i + 2 eps (hoisted
@@ -322,8 +350,9 @@ class CollisionEngine {
     hmark_[p] = hstamp_;
     hot_.push_back(p);
   }
-  // The sync of sub-interval k (advance to t_k, wrap, bounds, graph reset, cpack_, hot test),
-  // per particle; the same arithmetic in prepare's block pass and in link_edges' fused pass.
+  // The prepare of sub-interval k (x_i(t_k) into cpack_, bounds, graph reset, hot test; with
+  // advance, the wrap-reach fallback, also the particle synchronised at t_k and wrapped), per
+  // particle; the same arithmetic in prepare's block pass and in link_edges' fused pass.
   struct PrepArgs {
     double tk, h, lo, add, half_skin, eps2;
     double wrap_left;  // wrap reach left before the fallback must synchronise (drift())
@@ -333,9 +362,10 @@ class CollisionEngine {
   // the Verlet list can be kept with b_max = bmax (the rule in drift()).
   bool collect_hot(double bmax, const PrepArgs& pa, std::size_t nt);
   double prepare_one(std::size_t i, const PrepArgs& a, std::vector<std::uint32_t>& hot);
-  // pa != nullptr: the sync is fused into the region (each thread prepares its own block, then
+  // pa != nullptr: the prepare is fused into the region (each thread prepares its own block, then
   // the list check, hot_ and find_hot_edges on one thread); returns false, with nothing linked,
-  // when the list must be rebuilt (fused_bmax_ holds b_max). t_prep_end_: when the sync ended.
+  // when the list must be rebuilt or b_max passes pa->wrap_left (fused_bmax_ holds b_max).
+  // t_prep_end_: when the prepare ended.
   bool link_edges(const PrepArgs* pa = nullptr);
   std::size_t label_clusters();
   void link_edges_serial();  // one thread: the O(edges) serial graph (no atomics, no O(N) passes)
@@ -406,7 +436,7 @@ class CollisionEngine {
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
   std::vector<std::uint32_t> parent_;
   int team_ = 1;                        // threads of link_edges' region (blocks of its scratch)
-  double fused_bmax_ = 0.0, t_prep_end_ = 0.0;  // link_edges' fused sync: b_max, end time
+  double fused_bmax_ = 0.0, t_prep_end_ = 0.0;  // link_edges' fused prepare: b_max, end time
   std::size_t hot_cap_ = 0;             // the list is kept with at most this many hot particles
   std::vector<std::uint8_t> flag_;
   std::vector<std::uint32_t> roots_, redo_, attempt_, csize_;

@@ -91,3 +91,42 @@ TEST_CASE("engine: bitwise identical results for different sub-interval plans (K
   CHECK(two.syncs == ref_run.syncs);
   CHECK(test::bitwise_differences(two.store, ref_run.store) == 0);
 }
+
+TEST_CASE("engine: wrap-reach fallback (a long drift across a small periodic box) keeps the trajectory exact") {
+  // Positions are wrapped only at the drift's end, and the minimum image (one shift of L) is exact
+  // only while no particle has moved more than L / 4 since the last wrap; past that the engine
+  // synchronises everybody at a sync time and wraps (EngineProfile::wrap_syncs). Here one drift
+  // moves the spheres ~5 d in a box of ~11 d (L / 4 ~ 2.8 d). The serial reference, which never
+  // synchronises within a drift, is run over 20 short drifts of dt / 20 instead (~0.25 d each):
+  // the same exact dynamics with a different rounding, so the comparison is not bitwise. Tolerance
+  // 1e-9 m = 1e-6 d on positions: the two start from the same bits and differ first by the
+  // rounding of the extra synchronisations (~1e-19 m at |x| ~ 1e-2 m), amplified by at most ~10
+  // per collision (mean free path ~ d at phi 0.1) over ~5 collisions per sphere, i.e. < 1e-13 m;
+  // a missed or spurious collision would move a sphere by a fraction of d >> 1e-9 m. Counts equal.
+  SceneSpec sp;
+  sp.cells = {4, 4, 4};  // 256 spheres
+  sp.phi = 0.1;
+  sp.axis = {AxisKind::periodic, AxisKind::periodic, AxisKind::periodic};
+  sp.seed = 41;
+  test::Scene sc = test::fcc_scene(sp);
+  CollisionParams cp{{0.9, 0.4}};
+  cp.parallel_min_particles = 0;  // the 2-thread run below takes the parallel code paths (fused prepare)
+  const double dt = 5.0 * sp.d / sp.v;
+  const test::EngineRun run = test::run_engine(sc, cp, dt, 1, 1);
+  const test::EngineRun two = test::run_engine(sc, cp, dt, 1, 2);  // the fallback is thread-count independent too
+  CHECK(two.prof.wrap_syncs == run.prof.wrap_syncs);
+  CHECK(two.st.pp_collisions == run.st.pp_collisions);
+  CHECK(test::bitwise_differences(two.store, run.store) == 0);
+  EventReference ref(sc.dom, cp);
+  ParticleStore rs = sc.store;
+  std::size_t pp = 0;
+  const int m = 20;
+  for (int k = 0; k < m; ++k) pp += ref.drift(rs, k * (dt / m), dt / m).pp_collisions;
+  const double dx = test::max_position_difference(run.store, rs, sc.dom);
+  MESSAGE("wrap syncs=" << run.prof.wrap_syncs << " sync times=" << run.syncs.front() << " pp=" << run.st.pp_collisions
+                        << "/" << pp << " max|dx|=" << dx << " L=" << sc.dom.length(0));
+  CHECK(run.prof.wrap_syncs > 0);  // the case under test happened
+  CHECK(run.st.pp_collisions > 500);
+  CHECK(run.st.pp_collisions == pp);
+  CHECK(dx < 1e-9);
+}
