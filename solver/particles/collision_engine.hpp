@@ -101,7 +101,8 @@
 //  * Round-off floor eps = 1e-9 d_min + 1e-12 L_max: positions carry relative errors ~1e-16 of the
 //    box size (mid-drift positions are within L_p / 4 of it); contact times ~1e-16 of t, i.e.
 //    |u| ulp(t) << eps for t < 1e3 s. The on-the-fly x_i(t_k) = x_i + u_i (t_k - t_i) is rounded
-//    twice (product, sum: ~2 ulp of |x| + |u| dt, ~1e-18 m in a 1 cm box), and so differs from the
+//    three times (time difference, product, sum: |u| ulp(t) plus ~2 ulp of |x| + |u| dt, ~1e-18 m
+//    for a 1 cm box and t ~ 1 s), and so differs from the
 //    exact straight-line position, and from the rounded event positions along the same flight, by
 //    far less than eps: the proofs above, written for exact x(t_k), hold with the 2 eps margins.
 //

@@ -13,9 +13,10 @@
 // (positions mid-drift may lie up to one drift's displacement outside the box; the minimum image
 // copes). The engine's sub-intervals (its sync_times()) are only its work plan and change no bit
 // of its result, so the oracle needs no sync times: one queue over [t, t + dt].
-// (The engine's wrap-reach fallback, which synchronises everybody at an intermediate time when a
-// drift moves particles farther than L / 8 on a periodic axis, is not mirrored: the comparison
-// holds when EngineProfile::wrap_syncs stays 0.)
+// Valid only while no particle moves more than L / 4 within one drift on a periodic axis (the
+// minimum image is one shift of L); the engine's wrap-reach fallback, which synchronises and
+// wraps everybody at an intermediate time in that case, is not mirrored: the comparison holds
+// when EngineProfile::wrap_syncs stays 0 (tests of long drifts use several short reference drifts).
 // Box walls only (no extra planes). Units: SI.
 #pragma once
 
