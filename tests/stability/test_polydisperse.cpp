@@ -52,7 +52,13 @@ TEST_CASE("stability: an elastic gas with diameters spanning 10x conserves energ
 }
 
 TEST_CASE("stability: a bed with diameters spanning 10x settles under gravity, rests and never overlaps") {
-  const std::string text = bed_case({.count = "300", .diameter = "[1.0e-4, 1.0e-3]", .seed = "5"});
+  // 0.2 s: dropped from up to 8 mm (0.04 s of fall), the heavy spheres bounce at e = 0.5 for a few
+  // hundredths of a second more and the pile then rearranges. At 0.1 s (this test's run until
+  // 2026-12-15) it is still settling: over seeds 3-9 at t = 0.095, 0.1 and 0.105 s the most
+  // energetic sphere, a heavy one (d 0.7-0.95 mm) in most runs, carried 4 to 172 e_ref, a quantity
+  // that valid round-off changes of the engine moved across the bound below. At 0.2 s: at most
+  // 12 e_ref for seeds 3-9 and 26 for seeds 10-40 (of those, 5 stopped at the event cap instead).
+  const std::string text = bed_case({.t_end = "0.2", .count = "300", .diameter = "[1.0e-4, 1.0e-3]", .seed = "5"});
   Scene s = scene_of(text);
   const RunSummary sum = run_scene(s, RunOptions{});
   REQUIRE(all_finite(s.particles));
