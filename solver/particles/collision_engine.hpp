@@ -113,6 +113,10 @@
 //    meet again before one of its members takes part in another event. This removes the
 //    dt_c = 0 loops that round-off would otherwise cause for touching pairs and for e = 0. The
 //    memory is cleared at the start of each drift (the kicks change the velocities).
+//  * Loops of three or more touching contacts at one instant (a sphere wedged between a wall and
+//    two neighbours, passing round-off normal speeds around): broken in the contact-time kernel,
+//    where a touching pair whose normal approach is below 1e-9 of its relative speed is sliding,
+//    not colliding (kernels/collision/contact_time.hpp; tests/stability/test_resting_contacts.cpp).
 //  * Inelastic collapse: TC model of Luding & McNamara, "How to handle the inelastic collapse of
 //    a dissipative hard-sphere gas with the TC model", Granular Matter 1 (1998) 113-128. A
 //    collision in which either particle's previous collision (particle or wall, any drift) was

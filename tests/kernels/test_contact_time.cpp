@@ -64,3 +64,21 @@ TEST_CASE("contact time: plane wall") {
   CHECK(wall_contact_time(-1e-16, -1.0) == 0.0);
   CHECK(wall_contact_time(-1e-16, 1.0) == no_contact);
 }
+
+TEST_CASE("contact time: touching pairs that slide (grazing below 1e-9 rad) do not collide") {
+  // Touching (c = 0) or overlapping (c < 0); normal approach 1e-16 m/s against a relative speed
+  // of 1e-2 m/s (ratio 1e-14, what the wedged sphere of test_resting_contacts.cpp carried): no
+  // contact. Ratios just above and below kGrazing = 1e-9 decide; a pair that is not yet touching
+  // is predicted by the root however slow its approach (the ratio only matters at contact).
+  for (double x : {0.2, 0.2 * (1 - 1e-15)}) {
+    CHECK(pair_contact_time({x, 0, 0}, {-1e-16, 1e-2, 0}, 0.2) == no_contact);
+    CHECK(pair_contact_time({x, 0, 0}, {-2e-9 * 1e-2, 1e-2, 0}, 0.2) == 0.0);
+    CHECK(pair_contact_time({x, 0, 0}, {-0.5e-9 * 1e-2, 1e-2, 0}, 0.2) == no_contact);
+    CHECK(pair_contact_time({x, 0, 0}, {-1e-3, 5e-3, -2e-3}, 0.2) == 0.0);  // a real impact
+    CHECK(pair_contact_time({x, 0, 0}, {-1e-16, 0, 0}, 0.2) == 0.0);       // head-on, however slow
+  }
+  CHECK(pair_contact_time({0.2 + 1e-6, 0, 0}, {-1e-16, 1e-2, 0}, 0.2) == no_contact);  // misses: D < 0
+  CHECK(pair_contact_time({0.2 + 1e-12, 0, 0}, {-1e-12, 0, 0}, 0.2) == doctest::Approx(1.0));
+  // Walls keep the plain rule.
+  CHECK(wall_contact_time(0.0, -1e-16) == 0.0);
+}

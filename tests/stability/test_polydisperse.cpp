@@ -57,7 +57,8 @@ TEST_CASE("stability: a bed with diameters spanning 10x settles under gravity, r
   // 2026-12-15) it is still settling: over seeds 3-9 at t = 0.095, 0.1 and 0.105 s the most
   // energetic sphere, a heavy one (d 0.7-0.95 mm) in most runs, carried 4 to 172 e_ref, a quantity
   // that valid round-off changes of the engine moved across the bound below. At 0.2 s: at most
-  // 12 e_ref for seeds 3-9 and 26 for seeds 10-40 (of those, 5 stopped at the event cap instead).
+  // 12 e_ref for seeds 3-9 and 26 for seeds 10-40 (5 of which stopped at the event cap until the
+  // sliding-contact rule of contact_time.hpp; test_resting_contacts.cpp).
   const std::string text = bed_case({.t_end = "0.2", .count = "300", .diameter = "[1.0e-4, 1.0e-3]", .seed = "5"});
   Scene s = scene_of(text);
   const RunSummary sum = run_scene(s, RunOptions{});
