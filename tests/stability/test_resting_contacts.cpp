@@ -12,6 +12,7 @@
 // at most 5e-19 sigma). Over seeds 3-40 run to 0.2 s: 5 stopped at the cap before, none after.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <string>
 
 #include "tests/stability/stability_support.hpp"
@@ -34,5 +35,28 @@ TEST_CASE("stability: a sphere wedged on a wall among its neighbours does not lo
     // It did collide a lot (the loop is not avoided by a quiet run): 1e5 is ~1/3 of the old
     // stop's single drift, spread over 180 steps.
     CHECK(sum.pp_collisions > 100000);
+  }
+}
+
+TEST_CASE("stability: [long] polydisperse settling beds of 38 seeds run 0.2 s and come to rest") {
+  // The sweep behind the README's claim (scripts/test.sh --long; about a minute): seeds 3-40 of the
+  // bed above, each to t = 0.2 s. Before the sliding-contact rule 5 of them (13, 27, 33, 35, 38)
+  // stopped at the event cap. Rest bound as in test_polydisperse.cpp: the most energetic sphere
+  // below 100 e_ref, e_ref = m(d_max) (g dt/2)^2 / 2 (measured: at most 26 e_ref).
+  const double g_half_step = 9.81 * 0.5 * 5e-4;
+  for (int seed = 3; seed <= 40; ++seed) {
+    CAPTURE(seed);
+    Scene s = scene_of(
+        bed_case({.t_end = "0.2", .count = "300", .diameter = "[1.0e-4, 1.0e-3]", .seed = std::to_string(seed)}));
+    RunSummary sum;
+    REQUIRE_NOTHROW(sum = run_scene(s, RunOptions{}));
+    REQUIRE(all_finite(s.particles));
+    CHECK(all_inside(s.particles, s.domain));
+    CHECK(sum.max_overlap < 1e-9);
+    double d_max = 0.0, e_max = 0.0;
+    for (double d : s.particles.d) d_max = std::max(d_max, d);
+    for (std::size_t i = 0; i < s.particles.size(); ++i)
+      e_max = std::max(e_max, 0.5 * mass_of(s.particles.d[i], 2650.0) * norm2(s.particles.velocity(i)));
+    CHECK(e_max < 100.0 * 0.5 * mass_of(d_max, 2650.0) * g_half_step * g_half_step);
   }
 }
