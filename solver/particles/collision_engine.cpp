@@ -399,10 +399,12 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
         ++cs.tc;
       }
       const Vec3d n = -pl.normal;  // from the particle towards the wall
+      // Positions are wrapped only at the end of the drift; what is recorded is in the box.
+      const Vec3d xw = (logs_ || rec_) ? Vec3d{dom_.wrap(0, b.x.x), dom_.wrap(1, b.x.y), dom_.wrap(2, b.x.z)} : b.x;
       if (logs_) {
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
-        sc.impacts.push_back(TaggedImpact{WallImpact{ids_[p], te, b.x, static_cast<int>(w), vn, vt,
+        sc.impacts.push_back(TaggedImpact{WallImpact{ids_[p], te, xw, static_cast<int>(w), vn, vt,
                                                      std::atan2(vn, vt) * (180.0 / std::numbers::pi), bs.m},
                                           r, attempt});
       }
@@ -410,7 +412,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       if (rec_ && d.regime != collision::Regime::none) {  // b.u is still the pre-collision velocity
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
-        sc.rec_wall.push_back(records::WallImpact{te, b.x, vn, vt, std::atan2(vn, vt), ids_[p], bs.m, side_[w]});
+        sc.rec_wall.push_back(records::WallImpact{te, xw, vn, vt, std::atan2(vn, vt), ids_[p], bs.m, side_[w]});
       }
       b.u += d.du1;
       if (rot_) bs.w += d.dw1;

@@ -175,6 +175,28 @@ TEST_CASE("records: a sphere thrown at the floor gives a wall impact on side 2 (
   CHECK(s.velocity(0).y == doctest::Approx(1.0).epsilon(1e-14));  // e_w = 0.5
 }
 
+TEST_CASE("records: a wall impact after crossing a periodic boundary is recorded in the box") {
+  // The engine wraps positions only at the end of a drift; the record must not carry the unwrapped
+  // x. Centre at x = 0.99, y = 0.06 (radius 0.05), velocity (0.5, -0.1): crosses x = 1 after 0.02 s
+  // and touches the floor at t = 0.1 s, at x = 1.04, i.e. 0.04 in the box [0, 1). The drift (0.12 s,
+  // displacement 0.06) stays below a quarter of the box, so nothing is wrapped before its end.
+  Domain dom;
+  dom.axis = {AxisKind::periodic, AxisKind::walls, AxisKind::walls};
+  dom.wall = {0.5, 0.0};
+  ParticleStore s;
+  s.push_back(3, {0.99, 0.06, 0.5}, {0.5, -0.1, 0.0}, 0.1);
+  CollisionEngine eng(dom, CollisionParams{{0.9, 0.0}});
+  CollisionRecorder rec(CollisionParams{}.rho_p);
+  eng.set_recorder(&rec);
+  CHECK(eng.drift(s, 0.0, 0.12).wall_collisions == 1);
+  CHECK(eng.profile().wrap_syncs == 0);
+  REQUIRE(rec.wall_impacts().size() == 1);
+  const WallRec& w = rec.wall_impacts()[0];
+  CHECK(w.t == doctest::Approx(0.1).epsilon(1e-12));  // round-off of a few ulp of O(1) numbers
+  CHECK(w.x.x == doctest::Approx(0.04).epsilon(1e-12));
+  CHECK(s.position(0).x == doctest::Approx(0.05).epsilon(1e-12));  // the store is wrapped too
+}
+
 TEST_CASE("records: the engine refuses a recorder of another density") {
   Domain dom;
   CollisionEngine eng(dom, CollisionParams{});
