@@ -187,6 +187,18 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   __builtin_prefetch(&bound_[p]);
 }
 
+// What a cluster's member search and first predictions read of member q (its row bounds, its
+// restore mark, its state, event counter and last partner).
+[[gnu::always_inline]] inline void CollisionEngine::prefetch_member(std::uint32_t q) const noexcept {
+  __builtin_prefetch(&touched_[q]);
+  __builtin_prefetch(&emark_[q]);
+  __builtin_prefetch(&abeg_[q]);
+  __builtin_prefetch(&aend_[q]);
+  __builtin_prefetch(&body_[q]);
+  __builtin_prefetch(&count_[q]);
+  __builtin_prefetch(&last_[q]);
+}
+
 void CollisionEngine::predict(std::uint32_t p, std::uint32_t /*r*/, Scratch& sc, double t1) {
   Event best{kInf, kNone, kNone, p, kNone, count_[p], 0u};
   const std::uint32_t lp = last_[p];
@@ -311,13 +323,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
         // overlap: a redone cluster's lines are cold (the whole sub-interval ran in between), and
         // its search and predictions waited on them one by one (bench_collision_engine_profile,
         // phi 0.3, margin 1.1: member search + predict_all of the redone clusters -45 %).
-        __builtin_prefetch(&touched_[q]);
-        __builtin_prefetch(&emark_[q]);
-        __builtin_prefetch(&abeg_[q]);
-        __builtin_prefetch(&aend_[q]);
-        __builtin_prefetch(&body_[q]);
-        __builtin_prefetch(&count_[q]);
-        __builtin_prefetch(&last_[q]);
+        prefetch_member(q);
         __builtin_prefetch(&slot_[q], 1);
       }
     }
@@ -523,14 +529,8 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
     if (emark_[r] == estamp_) {
       for (std::uint32_t e = abeg_[r], e1 = std::min(aend_[r], abeg_[r] + 4u); e < e1; ++e) {
         const std::uint32_t q = nb[e];
-        __builtin_prefetch(&body_[q]);
+        prefetch_member(q);
         __builtin_prefetch(&visit_[q], 1);
-        __builtin_prefetch(&touched_[q]);
-        __builtin_prefetch(&emark_[q]);
-        __builtin_prefetch(&abeg_[q]);
-        __builtin_prefetch(&aend_[q]);
-        __builtin_prefetch(&last_[q]);
-        __builtin_prefetch(&count_[q]);
       }
     }
   }

@@ -380,6 +380,7 @@ class CollisionEngine {
   void process_all(const std::vector<std::uint32_t>& roots, double t0, double t1);
   void prefetch_ahead(const std::uint32_t* roots, std::ptrdiff_t c, std::ptrdiff_t end) const noexcept;
   void prefetch_collision(std::uint32_t p) const noexcept;
+  void prefetch_member(std::uint32_t q) const noexcept;
   void process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1);
   void predict(std::uint32_t p, std::uint32_t r, Scratch& sc, double t1);
   void predict_walls(std::uint32_t p, Event& best, double t1) const noexcept;
