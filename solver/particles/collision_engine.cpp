@@ -406,7 +406,7 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       }
       const Vec3d n = -pl.normal;  // from the particle towards the wall
       // Positions are wrapped only at the end of the drift; what is recorded is in the box.
-      const Vec3d xw = (logs_ || rec_) ? Vec3d{dom_.wrap(0, b.x.x), dom_.wrap(1, b.x.y), dom_.wrap(2, b.x.z)} : b.x;
+      const Vec3d xw = (logs_ || rec_) ? dom_.wrap(b.x) : b.x;
       if (logs_) {
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
@@ -720,7 +720,7 @@ inline double CollisionEngine::prepare_one(std::size_t i, const PrepArgs& a, std
   if (a.advance) {
     b.x = b.x + b.u * (a.tk - b.t);
     b.t = a.tk;
-    for (int ax = 0; ax < 3; ++ax) b.x[ax] = dom_.wrap(ax, b.x[ax]);
+    b.x = dom_.wrap(b.x);
     xk = b.x;
   } else {
     xk = b.x + b.u * (a.tk - b.t);
@@ -1253,6 +1253,13 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
     const bool keep = collect_hot(bmax, pa, scratch_.size());
     return std::pair<double, double>{keep ? 0.0 : kInf, bmax};
   };
+  // The wrap-reach fallback: everybody synchronised at t_k and wrapped, the reach starts anew.
+  auto wrap_sync = [&](std::size_t k) {
+    const std::pair<double, double> p = prepare(k, true);
+    moved = 0.0;
+    ++prof_.wrap_syncs;
+    return p;
+  };
 
   std::pair<double, double> prep = prepare(0, false);
   prof_.other += clock.lap();
@@ -1278,11 +1285,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         prof_.sync += clock.split(t_prep_end_);
         if (linked) prep = {0.0, fused_bmax_};
         else if (fused_bmax_ <= pa.wrap_left) prep = {kInf, fused_bmax_};
-        else {  // wrap-reach fallback: synchronise at t_k (the list check is redone there)
-          prep = prepare(k, true);
-          moved = 0.0;
-          ++prof_.wrap_syncs;
-        }
+        else prep = wrap_sync(k);  // the list check is redone there
       }
       bmax_k = prep.second;
       std::size_t largest = 0;
@@ -1408,9 +1411,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         ++prof_.global_restarts;
         ++stamp_;
         if (wrap_now) {  // synchronise at t_k from the restored states, with fresh bounds
-          prep = prepare(k, true);
-          moved = 0.0;
-          ++prof_.wrap_syncs;
+          prep = wrap_sync(k);
           continue;
         }
         double bmax = 0.0;
@@ -1477,11 +1478,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       if (par_) fused_sync = true;
       else {
         prep = prepare(k + 1, false);
-        if (prep.second > wrap_reach - moved) {  // the fused path's test, same rounding
-          prep = prepare(k + 1, true);
-          moved = 0.0;
-          ++prof_.wrap_syncs;
-        }
+        if (prep.second > wrap_reach - moved) prep = wrap_sync(k + 1);  // the fused path's test, same rounding
       }
     } else {  // the drift's end: everybody advanced to t + dt and wrapped, fused with the copy back
               // to the store and the list-reuse record
@@ -1492,7 +1489,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         Body& b = body_[i];
         b.x = b.x + b.u * (t1 - b.t);
         b.t = t1;
-        for (int a = 0; a < 3; ++a) b.x[a] = dom_.wrap(a, b.x[a]);
+        b.x = dom_.wrap(b.x);
         store.set_position(i, b.x);
         store.set_velocity(i, b.u);
         if (rot_) store.set_angular(i, spin_[i].w);

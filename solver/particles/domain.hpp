@@ -43,6 +43,8 @@ struct Domain {
     while (c < lo[k]) c += len;
     return c;
   }
+  /// Wraps a position into the box on every periodic axis (identity on the others).
+  [[nodiscard]] Vec3d wrap(const Vec3d& x) const noexcept { return {wrap(0, x.x), wrap(1, x.y), wrap(2, x.z)}; }
 };
 
 }  // namespace sluice

@@ -166,7 +166,7 @@ DriftStats EventReference::drift(ParticleStore& s, double t, double dt) {
     for (std::uint32_t i = 0; i < N; ++i) {
       x[i] = x[i] + u[i] * (t1 - tl[i]);
       tl[i] = t1;
-      for (int a = 0; a < 3; ++a) x[i][a] = dom_.wrap(a, x[i][a]);
+      x[i] = dom_.wrap(x[i]);
     }
     ++st.rounds;
   }

@@ -141,8 +141,7 @@ struct Placer {
   std::uint64_t next_id;
 
   void add(const Vec3d& x, const Vec3d& v, double d) {
-    Vec3d p = x;
-    for (int k = 0; k < 3; ++k) p[k] = dom.wrap(k, p[k]);
+    const Vec3d p = dom.wrap(x);
     Vec3d vel = v;
     if (dom.planar) vel.z = 0.0;
     store.push_back(next_id++, p, vel, d);
@@ -157,8 +156,7 @@ struct Placer {
       if (x[k] - r < dom.lo[k] || x[k] + r > dom.hi[k])
         return fmt::format("sticks out of the domain on axis {}", "xyz"[k]);
     }
-    Vec3d p = x;
-    for (int k = 0; k < 3; ++k) p[k] = dom.wrap(k, p[k]);
+    const Vec3d p = dom.wrap(x);
     const long j = grid.overlapping(store, p, r);
     if (j >= 0)
       return fmt::format("overlaps particle id {}", store.id[static_cast<std::size_t>(j)]);
