@@ -4,6 +4,8 @@
 //   piso          the case as written: PISO, one predictor and 2 correctors, pressure outlet,
 //                 pressure by sparse direct LDL^T (method "auto")
 //   piso3         the same with 3 correctors
+//   piso_tol4, piso_tol3   piso with the momentum and k-epsilon solves to 1e-4 / 1e-3 (relative)
+//                 instead of 1e-6: what a looser tolerance buys
 //   simplec       SIMPLEC outer iterations to 1e-5 (at most 20, relax 0.7), pressure outlet, LDL^T
 //   simplec_old   the previous default path: SIMPLEC as above with the zero-gradient outflow and
 //                 multigrid-preconditioned CG for the pressure (tol 1e-8)
@@ -15,7 +17,7 @@
 // 882 steps once per repeat instead and adds the reattachment length at the end.
 //
 // Usage: bench_transient_fluid [--case PATH] [--steps 100] [--repeats 3] [--threads 1,2]
-//                              [--variants piso,piso3,simplec,simplec_old] [--full]
+//                              [--variants piso,piso3,piso_tol4,piso_tol3,simplec,simplec_old] [--full]
 #include <omp.h>
 
 #include <algorithm>
@@ -50,6 +52,10 @@ FluidParams variant(FluidParams p, const std::string& name) {
     p.correctors = 3;
     return p;
   }
+  if (name == "piso_tol4" || name == "piso_tol3") {
+    p.momentum_solver.tol = p.turbulence_solver.tol = name == "piso_tol4" ? 1e-4 : 1e-3;
+    return p;
+  }
   p.algorithm = Algorithm::simplec;
   p.max_outer = 20;
   p.correctors = 1;
@@ -63,7 +69,7 @@ FluidParams variant(FluidParams p, const std::string& name) {
     p.pressure_solver = LinearSolverParams{Method::cg, Preconditioner::multigrid, 1e-8, 500};
     return p;
   }
-  std::fprintf(stderr, "unknown variant '%s' (valid: piso, piso3, simplec, simplec_old)\n", name.c_str());
+  std::fprintf(stderr, "unknown variant '%s' (valid: piso, piso3, piso_tol4, piso_tol3, simplec, simplec_old)\n", name.c_str());
   std::exit(2);
 }
 
@@ -76,7 +82,7 @@ double cpu_now() {
 struct Run {
   double wall = 0, cpu = 0;
   PhaseTimes phases;
-  long outer = 0;
+  long outer = 0, momentum_its = 0, turbulence_its = 0;
   double reattachment = -1;
 };
 
@@ -86,7 +92,12 @@ Run run_once(const FluidParams& p, int steps, bool reattach) {
   Run r;
   const double c0 = cpu_now();
   const auto t0 = std::chrono::steady_clock::now();
-  for (int n = 0; n < steps; ++n) r.outer += s.step().outer_iterations;
+  for (int n = 0; n < steps; ++n) {
+    const StepReport rep = s.step();
+    r.outer += rep.outer_iterations;
+    r.momentum_its += rep.momentum_iterations;
+    r.turbulence_its += rep.turbulence_iterations;
+  }
   r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.cpu = cpu_now() - c0;
   r.phases = s.phase_times();
@@ -142,8 +153,8 @@ int main(int argc, char** argv) {
   std::printf("# case %s, %.0f cells, %d steps of %g s, median of %d\n", case_path.filename().string().c_str(), cells,
               steps, c.fluid->solver->dt, repeats);
   std::printf("# phases in ns per cell per step\n");
-  std::printf("%-12s %3s %9s %9s %10s %7s | %8s %8s %8s %8s %8s %8s%s\n", "variant", "thr", "ms/step", "cpu ms",
-              "882 steps", "outer", "assembly", "momentum", "p-factor", "p-solve", "correct", "turb",
+  std::printf("%-12s %3s %9s %9s %10s %7s %8s %8s | %8s %8s %8s %8s %8s %8s%s\n", "variant", "thr", "ms/step", "cpu ms",
+              "882 steps", "outer", "mom its", "turb its", "assembly", "momentum", "p-factor", "p-solve", "correct", "turb",
               full ? "   reattach mm" : "");
   for (const std::string& v : variants) {
     const FluidParams p = variant(*c.fluid->solver, v);
@@ -154,9 +165,10 @@ int main(int argc, char** argv) {
       std::sort(runs.begin(), runs.end(), [](const Run& a, const Run& b) { return a.wall < b.wall; });
       const Run& m = runs[runs.size() / 2];
       const double per = 1e9 / (cells * steps);
-      std::printf("%-12s %3d %9.3f %9.3f %8.2f s %7.2f | %8.0f %8.0f %8.0f %8.0f %8.0f %8.0f", v.c_str(), th,
+      std::printf("%-12s %3d %9.3f %9.3f %8.2f s %7.2f %8.2f %8.2f | %8.0f %8.0f %8.0f %8.0f %8.0f %8.0f", v.c_str(), th,
                   1e3 * m.wall / steps, 1e3 * m.cpu / steps, m.wall / steps * 882.0,
-                  static_cast<double>(m.outer) / steps, m.phases.assembly * per, m.phases.momentum_solve * per,
+                  static_cast<double>(m.outer) / steps, static_cast<double>(m.momentum_its) / steps,
+                  static_cast<double>(m.turbulence_its) / steps, m.phases.assembly * per, m.phases.momentum_solve * per,
                   m.phases.pressure_factor * per, m.phases.pressure_solve * per, m.phases.correction * per,
                   m.phases.turbulence * per);
       if (full) std::printf("   %.3f", 1e3 * m.reattachment);
