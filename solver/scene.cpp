@@ -379,6 +379,9 @@ Scene build_scene(const CaseParams& p) {
     cp.rho_p = p.particles.density;
     cp.tc = p.particles.collisions->tc;
     cp.max_events_per_step = p.particles.collisions->max_events_per_step;
+    cp.contact_speed = p.particles.collisions->contact_speed;
+    cp.contact_iterations = p.particles.collisions->contact_iterations;
+    cp.contact_tolerance = p.particles.collisions->contact_tolerance;
     sc.collisions = std::make_unique<CollisionEngine>(sc.domain, cp);
   }
   return sc;

@@ -1234,6 +1234,9 @@ std::size_t read_particles(Table& t, const CaseParams& c, ParticleParams& p) {
     col.tc = ct->number("tc", 0.0, non_negative);
     col.max_events_per_step = static_cast<std::size_t>(
         ct->integer("max_events_per_step", 0, std::numeric_limits<std::int64_t>::max()).value_or(0));
+    col.contact_speed = ct->number("contact_speed", 0.0, non_negative);
+    if (auto v = ct->integer("contact_iterations", 1, 1'000'000)) col.contact_iterations = static_cast<int>(*v);
+    col.contact_tolerance = ct->number("contact_tolerance", col.contact_tolerance, Range{0.0, 1.0, true, true});
     p.collisions = col;
   }
   std::vector<Table> srcs = t.tables("init");

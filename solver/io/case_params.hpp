@@ -57,6 +57,9 @@ struct CollisionsParams {
   collision::Material pp{0.9, 0.0};       ///< restitution e [-] and friction mu [-] between particles
   double tc = 0.0;                        ///< TC-model contact duration [s] (Luding & McNamara); 0 = off
   std::size_t max_events_per_step = 0;    ///< engine safety cap; 0 = engine default
+  double contact_speed = 0.0;             ///< enduring contacts below this approach speed [m/s]; 0 = off
+  int contact_iterations = 1000;          ///< Gauss-Seidel sweeps per step, at most
+  double contact_tolerance = 1e-3;        ///< sweeps stop below this velocity change / contact_speed [-]
 };
 
 /// Velocity given to the particles of a source.

@@ -133,6 +133,7 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   cstats_.resize(n_);
   counted_.resize(n_, 0u);
   csize_.resize(n_);
+  awake_.resize(n_, 0u);
   if (t_last_.size() != n_) t_last_.assign(n_, -kInf);
   if (logs_) {
     if (pp_count_.size() != n_) pp_count_.assign(n_, 0u);
@@ -400,14 +401,19 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       b.t = te;
       const WallPlane& pl = planes_[w];
       collision::Material mat = pl.mat;
+      const Vec3d n = -pl.normal;  // from the particle towards the wall
+      // Slower than contact_speed: an enduring contact closing, not an impact (e = 0, not counted).
+      const bool slow = params_.contact_speed > 0.0 && dot(b.u, n) < params_.contact_speed;
+      // The TC rule first: an e = 0 contact right after another collision would collapse too.
       if (tc > 0.0 && te - t_last_[p] < tc) {
         mat.e = 1.0;
         ++cs.tc;
+      } else if (slow) {
+        mat.e = 0.0;
       }
-      const Vec3d n = -pl.normal;  // from the particle towards the wall
       // Positions are wrapped only at the end of the drift; what is recorded is in the box.
       const Vec3d xw = (logs_ || rec_) ? dom_.wrap(b.x) : b.x;
-      if (logs_) {
+      if (logs_ && !slow) {
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
         sc.impacts.push_back(TaggedImpact{WallImpact{ids_[p], te, xw, static_cast<int>(w), vn, vt,
@@ -415,18 +421,22 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
                                           r, attempt});
       }
       const collision::Delta d = collision::collide_wall(n, b.u, bs.w, b.r, Vec3d{}, mat);
-      if (rec_ && d.regime != collision::Regime::none) {  // b.u is still the pre-collision velocity
+      if (rec_ && !slow && d.regime != collision::Regime::none) {  // b.u is still the pre-collision velocity
         const double vn = dot(b.u, n);
         const double vt = norm(b.u - vn * n);
         sc.rec_wall.push_back(records::WallImpact{te, xw, vn, vt, std::atan2(vn, vt), ids_[p], bs.m, side_[w]});
       }
       b.u += d.du1;
       if (rot_) bs.w += d.dw1;
-      if (d.regime != collision::Regime::none) ++cs.wall;
+      if (d.regime != collision::Regime::none) ++(slow ? cs.contact : cs.wall);
       ++count_[p];
       last_[p] = e.hi;
       t_last_[p] = te;
       if (!within(p)) break;
+      if (wake(p, sc)) {  // its resting pairs become edges: a local restart
+        broken = true;
+        break;
+      }
       predict(p, r, sc, t1);
     } else {
       const std::uint32_t i = e.lo, j = e.hi;
@@ -441,14 +451,17 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       b.x = b.x + b.u * (te - b.t);
       b.t = te;
       collision::Material mat = params_.pp;
+      const Vec3d r12 = mi_(b.x, a.x);
+      const Vec3d n = r12 * (1.0 / norm(r12));
+      const bool slow = params_.contact_speed > 0.0 && dot(a.u - b.u, n) < params_.contact_speed;
       if (tc > 0.0 && (te - t_last_[i] < tc || te - t_last_[j] < tc)) {
         mat.e = 1.0;
         ++cs.tc;
+      } else if (slow) {
+        mat.e = 0.0;
       }
-      const Vec3d r12 = mi_(b.x, a.x);
-      const Vec3d n = r12 * (1.0 / norm(r12));
       const collision::Delta d = collision::collide_pair(n, a.u, as.w, a.r, as.m, b.u, bs.w, b.r, bs.m, mat);
-      if (rec_ && d.regime != collision::Regime::none) {  // a.u, b.u are still pre-collision
+      if (rec_ && !slow && d.regime != collision::Regime::none) {  // a.u, b.u are still pre-collision
         const Vec3d g = a.u - b.u;
         const double vn = dot(g, n);
         const double vt = norm(g - vn * n);
@@ -461,7 +474,9 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
         as.w += d.dw1;
         bs.w += d.dw2;
       }
-      if (d.regime != collision::Regime::none) {
+      if (d.regime != collision::Regime::none && slow) {
+        ++cs.contact;
+      } else if (d.regime != collision::Regime::none) {
         ++cs.pp;
         if (logs_) {
           ++pp_count_[i];
@@ -476,6 +491,11 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
       t_last_[j] = te;
       const bool ok_i = within(i), ok_j = within(j);
       if (!ok_i || !ok_j) break;
+      const bool woke_i = wake(i, sc), woke_j = wake(j, sc);
+      if (woke_i || woke_j) {  // their resting pairs become edges: a local restart
+        broken = true;
+        break;
+      }
       predict(i, r, sc, t1);
       predict(j, r, sc, t1);
     }
@@ -540,6 +560,7 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
   for (Scratch& sc : scratch_) {
     sc.failed.clear();
     sc.violations.clear();
+    sc.wakes.clear();
   }
   // A local-restart round has a few (merged, larger) clusters: below kParallelMinClusters it runs
   // on one thread (a parallel region per round costs a scheduler time slice whenever the machine
@@ -627,7 +648,7 @@ void CollisionEngine::find_hot_edges() {
   const double eps2 = 2.0 * eps_;
   const CellList& cl = nl_.cells();
   auto edge = [&](std::uint32_t p, std::uint32_t q) {
-    if (!edge_to(cp[p].x, cp[p].c + eps2, cp[q])) return;
+    if (!edge_to(cp[p].x, cp[p].c + eps2, cp[q]) || resting(p, q)) return;
     const std::uint32_t lo = std::min(p, q), hi = std::max(p, q);
     if (!nl_.lists(lo, hi)) hot_edges_.push_back(static_cast<std::uint64_t>(lo) << 32 | hi);
   };
@@ -820,7 +841,7 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
         const double ci = cp[i].c + eps2;
         for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
           const std::uint32_t q = nb[e];
-          if (edge_to(xi, ci, cp[q])) {
+          if (edge_to(xi, ci, cp[q]) && !resting(i, q)) {
             const std::uint64_t pr = static_cast<std::uint64_t>(i) << 32 | q;
             sc.edges.push_back(pr);
             uf_unite(parent, i, q);
@@ -960,7 +981,7 @@ void CollisionEngine::link_edges_serial() {
       const double ci = cp[i].c + eps2;
       for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
         const std::uint32_t q = nb[e];
-        if (edge_to(xi, ci, cp[q]))
+        if (edge_to(xi, ci, cp[q]) && !resting(i, q))
           sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
       }
       if (nw && within_wall_reach(i, xi, eps2)) sc.wallc.push_back(i);
@@ -1145,6 +1166,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   }
   if (n_ >= kNone / 2) throw std::length_error("CollisionEngine: too many particles for 32-bit indices");
   ++prof_.drifts;
+  ++dstamp_;
+  if (params_.contact_speed > 0.0) solve_contacts(t, dt, st);
+  else rest_off_.clear();
 
   // Speed statistics. The sum of |u|^2 is taken over fixed blocks, added in block order, so that
   // it (and with it K) does not depend on the thread count.
@@ -1327,6 +1351,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         redo_.clear();
         for (Scratch& sc : scratch_) redo_.insert(redo_.end(), sc.failed.begin(), sc.failed.end());
         if (redo_.empty()) break;
+        for (const Scratch& sc : scratch_) prof_.wakes += sc.wakes.size();
         st.restarts += redo_.size();
         prof_.failed_clusters += redo_.size();
         // A violator whose R_p = D_p + b_p + 2 eps passes S / 2 becomes hot; its raised bound must
@@ -1365,7 +1390,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             const double cp = cpk[p].c + eps2;
             const double pre = cp + half_skin;
             auto test = [&](std::uint32_t q) {
-              if (!edge_to(xp, cp, cpk[q])) return;
+              if (!edge_to(xp, cp, cpk[q]) || resting(p, q)) return;
               bool known = false;
               if (emark_[p] == estamp_)
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
@@ -1377,6 +1402,28 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             });
             for (const std::uint32_t q : hot_)
               if (q != p) test(q);
+          }
+        // Woken particles: each with the whole group connected to it by resting pairs (one restart
+        // for the group instead of one per particle as the impulse travels through it); their
+        // resting pairs (awake now, so no longer resting) join the edges.
+        woken_.clear();
+        for (const Scratch& sc : scratch_) woken_.insert(woken_.end(), sc.wakes.begin(), sc.wakes.end());
+        for (std::size_t k = 0; k < woken_.size(); ++k) {
+          const std::uint32_t p = woken_[k];
+          for (std::uint32_t m = rest_off_[p], me = rest_off_[p + 1]; m < me; ++m)
+            if (const std::uint32_t q = rest_adj_[m]; awake_[q] != dstamp_) {
+              awake_[q] = dstamp_;
+              woken_.push_back(q);
+            }
+        }
+        for (const std::uint32_t p : woken_)
+          for (std::uint32_t m = rest_off_[p], me = rest_off_[p + 1]; m < me; ++m) {
+            const std::uint32_t q = rest_adj_[m];
+            if (q < p) continue;   // each pair once (the group holds both ends)
+            bool known = false;
+            if (emark_[p] == estamp_)
+              for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
+            if (!known) epairs_.push_back(static_cast<std::uint64_t>(p) << 32 | q);
           }
         // Merge them into the graph; the failed clusters (under their new roots, which cover the
         // clusters merged into them) are redone; process_cluster restores members an earlier
@@ -1433,11 +1480,13 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       done.pp += sc.done.pp;
       done.wall += sc.done.wall;
       done.tc += sc.done.tc;
+      done.contact += sc.done.contact;
       done.events += sc.done.events;
     }
     st.pp_collisions += done.pp - undone_.pp;
     st.wall_collisions += done.wall - undone_.wall;
     st.tc_elastic += done.tc - undone_.tc;
+    st.contact_events += done.contact - undone_.contact;
     events += done.events - undone_.events;
     if (logs_ || rec_) {
       roots_.erase(std::remove_if(roots_.begin(), roots_.end(), [this](std::uint32_t r) { return root_of(r) != r; }),

@@ -145,6 +145,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "kernels/collision/contact_impulse.hpp"
 #include "kernels/collision/hard_sphere.hpp"
 #include "kernels/core/vec3.hpp"
 #include "solver/particles/cell_list.hpp"
@@ -191,6 +192,15 @@ struct CollisionParams {
   /// Below this many particles the drift runs on one thread: OpenMP barriers cost more than the
   /// work (and far more on an oversubscribed machine). The result is identical either way.
   std::size_t parallel_min_particles = 8192;
+  /// Enduring contacts (enduring_contacts.cpp; off when 0): below this normal approach speed
+  /// [m/s] a contact is not an impact. At the start of every drift the network of such contacts
+  /// (pairs and walls closer than contact_speed dt, approaching slower than it) is solved as one
+  /// simultaneous perfectly inelastic impact with Coulomb friction (projected Gauss-Seidel), and
+  /// an event slower than it inside a drift has e = 0 and is counted as a contact, not a collision.
+  double contact_speed = 0.0;
+  int contact_iterations = 1000;     ///< Gauss-Seidel sweeps per drift, at most
+  /// Sweeps stop when no contact's velocity changes by more than contact_tolerance * contact_speed.
+  double contact_tolerance = 1e-3;
 };
 
 /// One particle-wall impact (pre-collision): speed towards the wall vn >= 0, tangential speed vt,
@@ -210,12 +220,17 @@ struct EngineProfile {
   std::size_t drifts = 0, subintervals = 0, list_builds = 0, processed_clusters = 0, failed_clusters = 0,
               global_restarts = 0, edges = 0, hot = 0, hot_edges = 0,
               hot_violators = 0,  // violators of local restarts that were or became hot
-              wrap_syncs = 0;     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
+              wrap_syncs = 0,     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
+              wakes = 0;          // local restarts because a particle with resting contacts had an event
+  double contacts = 0;            // time of the enduring-contact solve [s]
 };
 
 struct DriftStats {
   std::size_t pp_collisions = 0, wall_collisions = 0, tc_elastic = 0, rounds = 0, restarts = 0;
   std::size_t list_builds = 0;  ///< Verlet-list rebuilds in this drift
+  /// Enduring contacts (CollisionParams::contact_speed > 0): contacts of the network solved at the
+  /// drift's start (pairs, walls), its Gauss-Seidel sweeps, and events slower than contact_speed.
+  std::size_t contacts = 0, wall_contacts = 0, contact_sweeps = 0, contact_events = 0;
   double max_overlap = 0.0;  ///< largest relative overlap (1 - |r|/sigma) after the drift
 };
 
@@ -263,6 +278,9 @@ class CollisionEngine {
   [[nodiscard]] const CollisionParams& params() const noexcept { return params_; }
   /// Size of the largest cluster in the last sub-interval (diagnostic for the choice of K).
   [[nodiscard]] std::size_t largest_cluster() const noexcept { return largest_cluster_; }
+  /// Normal impulse each plane received in the last drift [N s] (planes() order): the enduring
+  /// contacts' and the wall events'. Divided by dt, the force on the wall.
+  [[nodiscard]] const std::vector<double>& wall_impulse() const noexcept { return wall_impulse_; }
 
   /// Time per phase and counters, accumulated over drifts (for perf/collision_engine_profile).
   [[nodiscard]] const EngineProfile& profile() const noexcept { return prof_; }
@@ -306,13 +324,15 @@ class CollisionEngine {
     std::size_t wall_begin, wall_end, pair_begin, pair_end;
   };
   struct ClusterStats {
-    std::uint32_t pp = 0, wall = 0, tc = 0;
+    std::uint32_t pp = 0, wall = 0, tc = 0, contact = 0;
     std::size_t events = 0;
   };
   /// Sums of ClusterStats (integers: thread-count independent in any order).
   struct StatSum {
-    std::size_t pp = 0, wall = 0, tc = 0, events = 0;
-    void add(const ClusterStats& c) noexcept { pp += c.pp; wall += c.wall; tc += c.tc; events += c.events; }
+    std::size_t pp = 0, wall = 0, tc = 0, contact = 0, events = 0;
+    void add(const ClusterStats& c) noexcept {
+      pp += c.pp; wall += c.wall; tc += c.tc; contact += c.contact; events += c.events;
+    }
   };
   struct Packed {
     Vec3d x;   // x_i(t_k) = x_i + u_i (t_k - t_i) at the sub-interval start (prepare; body_ keeps x_i at t_i)
@@ -338,6 +358,7 @@ class CollisionEngine {
     double bmax = 0.0;                 // link_edges' fused prepare: largest bound of this thread's block
     std::vector<std::uint32_t> members, failed;
     std::vector<Violation> violations;
+    std::vector<std::uint32_t> wakes;  // particles with resting contacts that had an event (enduring_contacts.cpp)
     std::vector<TaggedImpact> impacts;
     std::vector<records::WallImpact> rec_wall;  // recorder staging (set_recorder)
     std::vector<records::PairImpact> rec_pair;
@@ -458,8 +479,52 @@ class CollisionEngine {
     if (counted_[r] != stamp_) return;
     counted_[r] = 0;
     const ClusterStats& c = cstats_[r];
-    undone_.pp += c.pp; undone_.wall += c.wall; undone_.tc += c.tc; undone_.events += c.events;
+    undone_.pp += c.pp; undone_.wall += c.wall; undone_.tc += c.tc; undone_.contact += c.contact;
+    undone_.events += c.events;
   }
+  // Enduring contacts (enduring_contacts.cpp). The network of the drift's start, its impulses kept
+  // by particle ids for the next drift's warm start, and the resting pairs: contacts that cannot
+  // touch during the drift unless one of them takes part in an event (pair time beyond t + dt),
+  // kept out of the edge graph; an event of such a particle wakes it (a local restart adds its
+  // resting pairs as edges, and they stay edges while awake_ == dstamp_, i.e. for the drift).
+  struct Contact {
+    std::uint32_t i, j;   // j >= N: plane j - N
+    Vec3d n;              // unit normal from i towards j (the plane)
+    double target;        // least separation speed after the solve [m/s]
+    collision::ContactImpulse acc;
+    collision::ContactSide a, b;   // b: all zero for a plane
+    double mu;
+  };
+  struct WarmStart {
+    std::uint64_t a, b;   // the particles' ids (a < b), or id and ~plane
+    collision::ContactImpulse acc;
+  };
+  std::vector<Contact> contacts_;
+  std::vector<WarmStart> warm_, warm_next_;
+  std::vector<std::uint32_t> rest_off_, rest_adj_;   // resting partners of i: rest_adj_[rest_off_[i], rest_off_[i+1])
+  std::vector<std::uint32_t> awake_;
+  std::uint32_t dstamp_ = 0;
+  std::vector<double> wall_impulse_;
+  CellList contact_cells_;
+  /// Finds and solves the network at the drift's start [t, t + dt] (body_ synchronised at t);
+  /// fills st's contact counts and the resting pairs.
+  void solve_contacts(double t, double dt, DriftStats& st);
+  /// Whether (i, q) is a resting pair of two particles that are not awake (then it is no edge).
+  [[nodiscard]] bool resting(std::uint32_t i, std::uint32_t q) const noexcept {
+    if (rest_off_.empty() || awake_[i] == dstamp_ || awake_[q] == dstamp_) return false;
+    for (std::uint32_t k = rest_off_[i], e = rest_off_[i + 1]; k < e; ++k)
+      if (rest_adj_[k] == q) return true;
+    return false;
+  }
+  /// After an event of p: true (and p woken, listed in sc.wakes) if p has resting pairs and was
+  /// not awake. p is in the caller's cluster: no other thread reads or writes its mark.
+  bool wake(std::uint32_t p, Scratch& sc) {
+    if (rest_off_.empty() || rest_off_[p] == rest_off_[p + 1] || awake_[p] == dstamp_) return false;
+    awake_[p] = dstamp_;
+    sc.wakes.push_back(p);
+    return true;
+  }
+  std::vector<std::uint32_t> woken_;  // a local restart's woken particles and their resting groups
   std::size_t largest_cluster_ = 0;
   std::vector<Scratch> scratch_;
   std::vector<double> sync_;
