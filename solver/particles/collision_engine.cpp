@@ -1291,6 +1291,11 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                           static_cast<std::size_t>(params_.cluster_fraction * static_cast<double>(n_)));
   const std::size_t max_rounds = 4 * static_cast<std::size_t>(params_.max_substeps);
   int splits = 0;
+  // Splits stop for the rest of the drift once one has not shrunk the largest cluster by a
+  // quarter (touching particles, a bed, stay one cluster however short the sub-interval); such a
+  // drift teaches boost nothing.
+  bool futile = false;
+  std::size_t split_from = 0;   // the largest cluster before the last split (0: none yet)
   // On a team (par_), the prepare at t_k (k > 0) is deferred into link_edges' region (fused_sync).
   bool fused_sync = false;
   for (std::size_t k = 0; k + 1 < sync_.size(); ++k) {
@@ -1325,7 +1330,10 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       }
       largest = par_ ? label_clusters() : label_clusters_serial();
       prof_.clusters += clock.lap();
-      if (largest > too_large && sync_.size() - 1 < max_rounds) {
+      if (split_from > 0 && 4 * largest >= 3 * split_from) futile = true;
+      split_from = 0;
+      if (largest > too_large && sync_.size() - 1 < max_rounds && !futile) {
+        split_from = largest;
         // Re-plan the rest of the drift with half the sub-interval length; nothing has moved yet.
         const double t_end = sync_.back();
         const double h_new = 0.5 * (t1 - t0);
@@ -1549,7 +1557,8 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
     prof_.sync += clock.lap();
   }
   prof_.subintervals += sync_.size() - 1;
-  boost_ = splits > 0 ? std::ldexp(boost_, splits) : std::max(1.0, 0.9 * boost_);
+  boost_ = splits > 0 && !futile ? std::min(std::ldexp(boost_, splits), static_cast<double>(params_.max_substeps))
+                                 : std::max(1.0, 0.9 * boost_);
   st.max_overlap = max_overlap();  // the store, x_end_ and r_end_ were written at the drift's end
   if (rec_) rec_->finish_drift();  // sorts the drift's records: thread-count independent order
   if (logs_)  // thread-count independent order
