@@ -1409,9 +1409,86 @@ std::string stem_name(std::string_view file_name) {
   return p.stem().string();
 }
 
+/// Checks, before toml++ parses `text`, what toml++ 3.3 (Debian 12) does not handle safely, and
+/// returns the first problem, located: a control character (U+0000..U+001F but tab, LF and CR, or
+/// U+007F: allowed nowhere in TOML; a binary or UTF-16 file then gets one plain message), and a
+/// non-ASCII character outside strings and comments, or first on the line after a line-ending
+/// backslash in a multi-line basic string. toml++ tests such a character for Unicode whitespace,
+/// and its table of whitespace reaches __builtin_unreachable for most code points (undefined
+/// behaviour; toml++ issues #190 and #295). Outside strings and comments TOML is ASCII anyway.
+/// A small lexer: it tracks only comments and the four kinds of string.
+std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view file_name) {
+  enum class In { code, comment, basic, literal, ml_basic, ml_literal } in = In::code;
+  std::uint32_t line = 1, column = 1;
+  const auto fail = [&](std::string msg) {
+    return CaseDiagnostic{std::string(file_name), line, column, "", "TOML syntax error: " + std::move(msg)};
+  };
+  const auto at = [&](std::size_t i, std::string_view s) { return text.substr(i, s.size()) == s; };
+  bool after_line_end_backslash = false;   // in a multi-line basic string, skipping to the next text
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto ch = static_cast<unsigned char>(text[i]);
+    if ((ch < 0x20 && ch != '\t' && ch != '\n' && ch != '\r') || ch == 0x7f)
+      return fail(fmt::format("control character U+{:04X} is not allowed in a TOML file (is it a binary or "
+                              "UTF-16 file?)",
+                              static_cast<unsigned>(ch)));
+    if (ch >= 0x80 && (in == In::code || after_line_end_backslash)) {
+      std::size_t n = 1;   // the whole UTF-8 sequence, for the message
+      while (i + n < text.size() && n < 4 && (static_cast<unsigned char>(text[i + n]) & 0xc0) == 0x80) ++n;
+      return fail(fmt::format("unexpected non-ASCII character '{}'{}", text.substr(i, n),
+                              in == In::code ? " (outside strings and comments, TOML allows only ASCII)"
+                                             : " first on the line after a line-ending backslash (sluice's TOML "
+                                               "reader cannot skip to it: put it on the line before)"));
+    }
+    if (after_line_end_backslash && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r')
+      after_line_end_backslash = false;
+    switch (in) {
+      case In::code:
+        if (ch == '#') in = In::comment;
+        else if (at(i, "\"\"\"")) in = In::ml_basic, i += 2, column += 2;
+        else if (at(i, "'''")) in = In::ml_literal, i += 2, column += 2;
+        else if (ch == '"') in = In::basic;
+        else if (ch == '\'') in = In::literal;
+        break;
+      case In::comment:
+        if (ch == '\n') in = In::code;
+        break;
+      case In::basic:
+        if (ch == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i, ++column;   // an escape
+        else if (ch == '"' || ch == '\n') in = In::code;   // an unterminated string is toml++'s to report
+        break;
+      case In::literal:
+        if (ch == '\'' || ch == '\n') in = In::code;
+        break;
+      case In::ml_basic:
+        if (ch == '\\') {
+          std::size_t j = i + 1;
+          while (j < text.size() && (text[j] == ' ' || text[j] == '\t' || text[j] == '\r')) ++j;
+          if (j < text.size() && text[j] == '\n') after_line_end_backslash = true;
+          else if (i + 1 < text.size()) ++i, ++column;   // an escape: skip its character
+        } else if (at(i, "\"\"\"")) {
+          in = In::code;
+          i += 2, column += 2;
+          while (i + 1 < text.size() && text[i + 1] == '"') ++i, ++column;   // quotes before the end are content
+        }
+        break;
+      case In::ml_literal:
+        if (at(i, "'''")) {
+          in = In::code;
+          i += 2, column += 2;
+          while (i + 1 < text.size() && text[i + 1] == '\'') ++i, ++column;
+        }
+        break;
+    }
+    if (ch == '\n') ++line, column = 1;
+    else if ((ch & 0xc0) != 0x80) ++column;   // columns count characters, not UTF-8 continuation bytes
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 CaseParams read_case_string(std::string_view toml_text, std::string_view file_name) {
+  if (auto bad = prescan(toml_text, file_name)) throw CaseFileError({std::move(*bad)});
   Diags d{std::string(file_name)};
   CaseParams c;
   toml::table root;
