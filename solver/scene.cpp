@@ -1,6 +1,8 @@
 // Scene construction: see scene.hpp.
 #include "solver/scene.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <limits>
@@ -221,6 +223,54 @@ void set_inlet_velocities(ParticleStore& s, const std::vector<InitSource>& sourc
   }
 }
 
+/// Refuses a particle that reaches into a solid cell of the fluid grid: particles do not collide
+/// with solid cells, so one placed there would start inside the solid. The parser keeps random and
+/// lattice regions clear of [[fluid.solid]] boxes; this catches lines and lists (and any source)
+/// after seeding, naming the particle and the cell.
+void refuse_particles_in_solids(const ParticleStore& s, const std::vector<InitSource>& sources,
+                                const std::vector<seeding::IdRange>& ranges, const fluid::FluidSolver& fs) {
+  const fluid::Grid& g = fs.grid();
+  const fluid::Topology& topo = fs.topology();
+  if (topo.fluid_cells() == g.cells()) return;
+  // The cells along axis d that [a, b] touches: the first index whose high face is above a, up
+  // to the last whose low face is below b.
+  const auto cells_touching = [&](int d, double a, double b) {
+    int lo = 0, hi = g.n(d) - 1;
+    for (int step = g.n(d); step > 0; step /= 2)
+      while (lo + step <= g.n(d) - 1 && g.face(d, lo + step) <= a) lo += step;
+    for (int step = g.n(d); step > 0; step /= 2)
+      while (hi - step >= 0 && g.face(d, hi - step + 1) >= b) hi -= step;
+    return std::pair(lo, std::max(lo, hi));
+  };
+  for (std::size_t src = 0; src < sources.size(); ++src)
+    for (std::uint64_t id = ranges[src].first; id < ranges[src].second; ++id) {
+      const auto i = static_cast<std::size_t>(id);   // ids are placement indices
+      const Vec3d x{s.x[0][i], s.x[1][i], s.x[2][i]};
+      const double r = 0.5 * s.d[i];
+      std::array<std::pair<int, int>, 3> span{};
+      for (int d = 0; d < g.dim(); ++d) span[d] = cells_touching(d, x[d] - r, x[d] + r);
+      for (int k = span[2].first; k <= span[2].second; ++k)
+        for (int j = span[1].first; j <= span[1].second; ++j)
+          for (int c0 = span[0].first; c0 <= span[0].second; ++c0) {
+            const int c = g.index(c0, j, k);
+            if (!topo.solid(c)) continue;
+            double dist2 = 0.0;   // from the centre to the cell's box, over the grid's axes
+            const int idx[3] = {c0, j, k};
+            for (int d = 0; d < g.dim(); ++d) {
+              const double gap = std::max({g.face(d, idx[d]) - x[d], 0.0, x[d] - g.face(d, idx[d] + 1)});
+              dist2 += gap * gap;
+            }
+            if (dist2 >= r * r) continue;
+            throw seeding::SeedingError(fmt::format(
+                "{}: particle {} of the source (id {}) at ({:.6g}, {:.6g}, {:.6g}) {} the solid cell ({}) of the "
+                "fluid grid ([[fluid.solid]]; particles do not collide with solid cells)",
+                sources[src].origin, id - ranges[src].first, id, x.x, x.y, x.z,
+                dist2 == 0.0 ? "lies in" : "reaches into",
+                g.dim() == 3 ? fmt::format("{}, {}, {}", c0, j, k) : fmt::format("{}, {}", c0, j)));
+          }
+    }
+}
+
 /// Explicit Euler with drag is unstable for a kick longer than 2 tau_p, tau_p = m / beta: the
 /// error grows by |1 - h/tau_p| per kick, and each step has two kicks of h = dt/2, so the step
 /// limit is 4 tau_p. beta is smallest at zero slip and alpha_f = 1 for every law offered (it grows
@@ -361,6 +411,7 @@ Scene build_scene(const CaseParams& p) {
 
   if (p.fluid && p.fluid->solved()) {
     sc.fluid_solver = std::make_unique<fluid::FluidSolver>(*p.fluid->solver);
+    refuse_particles_in_solids(sc.particles, p.particles.init, ranges, *sc.fluid_solver);
     sc.steady_tol = p.fluid->steady_tol;
     sc.average = p.fluid->average;
   }

@@ -255,9 +255,15 @@ class Table {
     const toml::array* a = n.as_array();
     if (!a || a->size() != 3 ||
         !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); })) {
-      error(key, &n, fmt::format("expected an array of 3 numbers [x, y, z], got {}",
-                                 a ? fmt::format("an array of {} element(s) or non-numbers", a->size())
-                                   : type_name(n)));
+      std::string got = type_name(n);
+      if (a && a->size() != 3) got = fmt::format("an array of {} element{}", a->size(), a->size() == 1 ? "" : "s");
+      else if (a)
+        for (std::size_t k = 0; k < 3; ++k)
+          if (!(*a)[k].is_number()) {
+            got = fmt::format("{} as component {}", type_name((*a)[k]), "xyz"[k]);
+            break;
+          }
+      error(key, &n, fmt::format("expected an array of 3 numbers [x, y, z], got {}", got));
       return std::nullopt;
     }
     Vec3d v;
@@ -280,7 +286,15 @@ class Table {
     const toml::array* a = n->as_array();
     if (!a || a->size() != 3 ||
         !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_boolean(); })) {
-      error(key, n, "expected an array of 3 booleans [x, y, z]");
+      std::string got = type_name(*n);
+      if (a && a->size() != 3) got = fmt::format("an array of {} element{}", a->size(), a->size() == 1 ? "" : "s");
+      else if (a)
+        for (std::size_t k = 0; k < 3; ++k)
+          if (!(*a)[k].is_boolean()) {
+            got = fmt::format("{} as component {}", type_name((*a)[k]), "xyz"[k]);
+            break;
+          }
+      error(key, n, fmt::format("expected an array of 3 booleans [x, y, z], got {}", got));
       return std::nullopt;
     }
     return std::array<bool, 3>{*(*a)[0].value<bool>(), *(*a)[1].value<bool>(), *(*a)[2].value<bool>()};
@@ -510,8 +524,16 @@ void read_linear_solver(Table& t, fluid::LinearSolverParams& p, bool symmetric) 
               fmt::format("method \"cg\" needs a symmetric cycle: post_sweeps must equal pre_sweeps ({})", mg.pre_sweeps));
 }
 
-/// [fluid.grid.x|y|z]: cells per axis over the domain's extent. Returns false if the grid is unusable.
-bool read_grid(Table& fluid_t, const Domain& dom, fluid::FluidParams& p) {
+/// The cells that one [[fluid.solid]] box blocks (those whose centres lie strictly inside it): a
+/// block of cells, given by its outer faces. `index` is the box's 0-based entry.
+struct SolidCells {
+  std::size_t index = 0;
+  Vec3d lo{}, hi{};
+};
+
+/// [fluid.grid.x|y|z]: cells per axis over the domain's extent, and their faces (`faces`, per
+/// in-plane axis). Returns false if the grid is unusable (also when the domain is).
+bool read_grid(Table& fluid_t, const Domain& dom, fluid::FluidParams& p, std::array<std::vector<double>, 3>& faces) {
   auto g = fluid_t.table("grid");
   if (!g) {
     if (!fluid_t.has("grid"))
@@ -538,18 +560,39 @@ bool read_grid(Table& fluid_t, const Domain& dom, fluid::FluidParams& p) {
     fluid::AxisParams& ax = p.axes[static_cast<std::size_t>(k)];
     ax.lo = dom.lo[k];
     ax.hi = dom.hi[k];
+    bool axis_ok = dom.hi[k] > dom.lo[k];   // a bad [domain] is reported there
     if (!a->has("n")) {
       a->get("n");
       a->missing("n", "an integer >= 1 (cells along the axis)");
-      ok = false;
+      axis_ok = false;
     } else if (auto n = a->integer("n", 1, 1 << 24)) {
       ax.n = static_cast<int>(*n);
       cells *= static_cast<double>(ax.n);
     } else {
-      ok = false;
+      axis_ok = false;
     }
-    ax.growth = a->number("growth", ax.growth, positive);
+    const bool growth_given = a->has("growth");
+    if (auto g = a->number("growth", positive)) ax.growth = *g;
+    else if (growth_given) axis_ok = false;
     if (auto b = a->boolean("two_sided")) ax.two_sided = *b;
+    if (axis_ok && !(cells * (p.dim + 1) > static_cast<double>(std::numeric_limits<int>::max()))) {
+      // A strong growth over many cells makes the smallest width round to zero (or the sum of
+      // widths overflow): the solver would divide by it.
+      faces[static_cast<std::size_t>(k)] = fluid::make_axis(ax);
+      const std::vector<double>& f = faces[static_cast<std::size_t>(k)];
+      for (std::size_t i = 0; i + 1 < f.size() && axis_ok; ++i)
+        axis_ok = std::isfinite(f[i + 1]) && f[i + 1] > f[i];
+      if (!axis_ok && ax.growth != 1.0)
+        a->error("growth", a->get("growth"),
+                 fmt::format("growth {} over {} cells makes some cells of zero width (or the widths overflow): "
+                             "use fewer cells or a growth closer to 1",
+                             ax.growth, ax.n));
+      else if (!axis_ok)
+        a->error("n", a->get("n"),
+                 fmt::format("{} cells on the domain's {} extent of {} m are too narrow to be told apart", ax.n,
+                             name, ax.hi - ax.lo));
+    }
+    ok = ok && axis_ok;
   }
   // The solver numbers cells and faces with int: (dim + 1) * cells faces must fit.
   if (ok && cells * (p.dim + 1) > static_cast<double>(std::numeric_limits<int>::max())) {
@@ -757,8 +800,11 @@ void read_turbulence(Table& t, fluid::FluidParams& p) {
 }
 
 /// [[fluid.solid]]: blocked boxes. A box must cover at least one cell centre (otherwise it does nothing).
-void read_solids(Table& fluid_t, const Domain& dom, bool grid_ok, fluid::FluidParams& p) {
+void read_solids(Table& fluid_t, const Domain& dom, const std::array<std::vector<double>, 3>* faces,
+                 fluid::FluidParams& p, std::vector<SolidCells>& blocked) {
+  std::size_t index = 0;
   for (Table& s : fluid_t.tables("solid")) {
+    const std::size_t this_index = index++;
     const auto lo = s.vec3("lo");
     const auto hi = s.vec3("hi");
     if (!s.has("lo")) s.missing("lo", "an array of 3 numbers [x, y, z] (m)");
@@ -776,14 +822,19 @@ void read_solids(Table& fluid_t, const Domain& dom, bool grid_ok, fluid::FluidPa
       }
     }
     if (!ok) continue;
-    if (grid_ok) {
-      // A cell is solid when its centre lies strictly inside the box (topology.hpp).
+    if (faces) {
+      // A cell is solid when its centre lies strictly inside the box (topology.hpp): along each
+      // axis the blocked cells are a contiguous run, [first, last].
+      SolidCells cells{this_index, dom.lo, dom.hi};
       for (int k = 0; k < p.dim; ++k) {
-        const std::vector<double> f = fluid::make_axis(p.axes[static_cast<std::size_t>(k)]);
+        const std::vector<double>& f = (*faces)[static_cast<std::size_t>(k)];
         bool any = false;
-        for (std::size_t i = 0; i + 1 < f.size() && !any; ++i) {
+        for (std::size_t i = 0; i + 1 < f.size(); ++i) {
           const double c = 0.5 * (f[i] + f[i + 1]);
-          any = c > (*lo)[k] && c < (*hi)[k];
+          if (!(c > (*lo)[k] && c < (*hi)[k])) continue;
+          if (!any) cells.lo[k] = f[i];
+          cells.hi[k] = f[i + 1];
+          any = true;
         }
         if (!any) {
           s.error("hi", s.get("hi"),
@@ -792,6 +843,7 @@ void read_solids(Table& fluid_t, const Domain& dom, bool grid_ok, fluid::FluidPa
           break;
         }
       }
+      if (ok) blocked.push_back(cells);
     }
     if (ok) p.solids.push_back({*lo, *hi});
   }
@@ -884,7 +936,7 @@ std::optional<fluid::AverageWindow> read_average(Table& t, const RunParams& run,
   return w;
 }
 
-void read_fluid(Table& t, const CaseParams& c, FluidPhaseParams& f) {
+void read_fluid(Table& t, const CaseParams& c, FluidPhaseParams& f, std::vector<SolidCells>& blocked) {
   if (auto v = t.required_number("density", positive)) f.density = *v;
   if (auto v = t.required_number("viscosity", positive)) f.viscosity = *v;
   if (!has_solver_tables(t)) {   // the quiescent liquid
@@ -907,9 +959,10 @@ void read_fluid(Table& t, const CaseParams& c, FluidPhaseParams& f) {
   // The turbulence model first: it decides which inlet and solver keys exist.
   if (auto tt = t.table("turbulence")) read_turbulence(*tt, p);
   const bool turbulent = p.turbulence == fluid::TurbulenceModel::k_epsilon;
-  const bool grid_ok = read_grid(t, dom, p);
+  std::array<std::vector<double>, 3> faces;
+  const bool grid_ok = read_grid(t, dom, p, faces);
   read_boundaries(t, dom, turbulent, p);
-  read_solids(t, dom, grid_ok, p);
+  read_solids(t, dom, grid_ok ? &faces : nullptr, p, blocked);
   if (auto d = t.table("drive")) read_drive(*d, p);
   if (auto i = t.table("initial")) {
     if (auto v = i->vec3("velocity")) {
@@ -964,7 +1017,7 @@ std::optional<DiameterSpec> read_diameter(Table& t, bool allow_range) {
   if (allow_range && a && a->size() == 2 && (*a)[0].is_number() && (*a)[1].is_number()) {
     const double d0 = *(*a)[0].value<double>(), d1 = *(*a)[1].value<double>();
     if (!(d0 > 0.0) || !(d1 >= d0) || !std::isfinite(d1)) {
-      t.error("diameter", n, "expected a range [d_min, d_max] with 0 < d_min <= d_max");
+      t.error("diameter", n, fmt::format("expected a range [d_min, d_max] with 0 < d_min <= d_max, got [{}, {}]", d0, d1));
       return std::nullopt;
     }
     return DiameterSpec{d0, d1};
@@ -980,6 +1033,7 @@ struct SourceContext {
   const Domain& dom;
   std::uint64_t default_seed;
   const fluid::FluidParams* solver;   ///< the solved fluid; nullptr without one
+  const std::vector<SolidCells>& blocked;   ///< the cells of each [[fluid.solid]] box
 };
 
 /// `velocity = [x, y, z]` (with `random_speed`) or `velocity = "inlet"` (the fluid's inlet profile).
@@ -1024,6 +1078,7 @@ void read_region(Table& t, const Domain& dom, Vec3d& lo, Vec3d& hi) {
   lo = t.vec3("lo").value_or(dom.lo);
   hi = t.vec3("hi").value_or(dom.hi);
   for (int k = 0; k < 3; ++k) {
+    if (!(dom.hi[k] > dom.lo[k])) continue;   // a bad [domain] is reported there, once
     if (dom.planar && k == 2) {
       lo.z = dom.lo.z, hi.z = dom.hi.z;
       continue;
@@ -1033,6 +1088,26 @@ void read_region(Table& t, const Domain& dom, Vec3d& lo, Vec3d& hi) {
     if (lo[k] < dom.lo[k] || hi[k] > dom.hi[k])
       t.error(lo[k] < dom.lo[k] ? "lo" : "hi", t.get(lo[k] < dom.lo[k] ? "lo" : "hi"),
               fmt::format("the region must lie inside the domain on axis {}", "xyz"[k]));
+  }
+}
+
+/// A random or lattice region must keep clear of the cells that [[fluid.solid]] boxes block:
+/// particles placed there would sit inside the solid (particles do not collide with solid cells).
+void check_clear_of_solids(Table& t, const SourceContext& ctx, const Vec3d& lo, const Vec3d& hi) {
+  if (!ctx.solver) return;
+  for (const SolidCells& b : ctx.blocked) {
+    bool overlap = true;
+    for (int k = 0; k < ctx.solver->dim; ++k) overlap = overlap && lo[k] < b.hi[k] && hi[k] > b.lo[k];
+    if (!overlap) continue;
+    std::string cells = fmt::format("x in [{}, {}], y in [{}, {}]", b.lo.x, b.hi.x, b.lo.y, b.hi.y);
+    if (ctx.solver->dim == 3) cells += fmt::format(", z in [{}, {}]", b.lo.z, b.hi.z);
+    const std::string msg = fmt::format(
+        "the region{} reaches into the solid cells of fluid.solid[{}] ({}): particles would be placed inside "
+        "the solid; give lo and hi that keep the region clear of it",
+        t.has("lo") || t.has("hi") ? "" : " (the whole domain)", b.index, cells);
+    if (t.has("lo") || t.has("hi")) t.error(t.has("lo") ? "lo" : "hi", t.get(t.has("lo") ? "lo" : "hi"), msg);
+    else t.diags().add(t.loc(), t.path(), msg);
+    return;
   }
 }
 
@@ -1048,6 +1123,7 @@ std::size_t read_count(Table& t, bool required) {
 /// Whether a region on axis k leaves room for a diameter d between walls.
 void check_room(Table& t, const Domain& dom, const Vec3d& lo, const Vec3d& hi, double d) {
   for (int k = 0; k < 3; ++k) {
+    if (!(dom.hi[k] > dom.lo[k])) continue;   // a bad [domain] is reported there
     if (dom.planar && k == 2) {
       if (dom.length(2) < d)
         t.error("diameter", t.get("diameter"),
@@ -1058,6 +1134,50 @@ void check_room(Table& t, const Domain& dom, const Vec3d& lo, const Vec3d& hi, d
       t.error("diameter", t.get("diameter"),
               fmt::format("the region is thinner on axis {} ({}) than the diameter {}", "xyz"[k], hi[k] - lo[k], d));
   }
+}
+
+/// Where a centre at `x` with diameter `d` leaves the domain: "" if it fits. On a wall axis the
+/// whole sphere must fit (as seeding requires), on a periodic axis the centre lies in [lo, hi]
+/// (seeding wraps it, and a centre far outside would take as long to wrap); planar z is ignored.
+std::string outside(const Domain& dom, const Vec3d& x, double d) {
+  for (int k = 0; k < 3; ++k) {
+    if (dom.planar && k == 2) continue;
+    const double r = dom.periodic(k) ? 0.0 : 0.5 * d;
+    if (x[k] - r < dom.lo[k] || x[k] + r > dom.hi[k])
+      return dom.periodic(k) ? fmt::format("has its centre outside the domain on the periodic axis {}", "xyz"[k])
+                             : fmt::format("sticks out of the domain on axis {}", "xyz"[k]);
+  }
+  return {};
+}
+
+/// The particles of a list: inside the domain, and no two overlapping (the first pair found is
+/// reported; seeding would refuse it less precisely). Pairs are tested all against all up to
+/// `max_pairwise` particles; longer lists are left to seeding's grid.
+void check_list_positions(Table& t, const Domain& dom, const toml::array& nodes, const ListSource& l) {
+  constexpr std::size_t max_pairwise = 4096;
+  bool ok = true;
+  for (std::size_t i = 0; i < l.positions.size(); ++i)
+    if (const std::string why = outside(dom, l.positions[i], l.diameters[i]); !why.empty()) {
+      t.error(fmt::format("positions[{}]", i), &nodes[i], "the particle " + why);
+      ok = false;
+    }
+  if (!ok || l.positions.size() > max_pairwise) return;
+  const auto in_plane = [&](Vec3d x) {
+    if (dom.planar) x.z = 0.0;
+    return x;
+  };
+  for (std::size_t i = 1; i < l.positions.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      const double sigma = 0.5 * (l.diameters[i] + l.diameters[j]);
+      const double dist = norm(dom.separation(in_plane(l.positions[i]), in_plane(l.positions[j])));
+      if (dist < sigma) {
+        t.error(fmt::format("positions[{}]", i), &nodes[i],
+                fmt::format("the particle overlaps particle {} of the list: centres {:.6g} m apart, less than "
+                            "the mean diameter {:.6g} m",
+                            j, dist, sigma));
+        return;
+      }
+    }
 }
 
 std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
@@ -1085,6 +1205,7 @@ std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
       if (!d) return std::nullopt;
       r.diameter = *d;
       check_room(t, dom, r.lo, r.hi, d->d_max);
+      check_clear_of_solids(t, ctx, r.lo, r.hi);
       const double phi = seeding::requested_fraction(r, dom.planar);
       const double limit = dom.planar ? seeding::rsa_limit_2d : seeding::rsa_limit_3d;
       if (r.count > 0 && phi > limit)
@@ -1112,8 +1233,10 @@ std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
         else l.spacing = *sp;
       }
       check_room(t, dom, l.lo, l.hi, d->d_max);
+      check_clear_of_solids(t, ctx, l.lo, l.hi);
       const std::size_t cap = seeding::lattice_capacity(l, dom);
-      if (cap == 0 || l.count > cap)
+      const bool dom_ok = dom.hi.x > dom.lo.x && dom.hi.y > dom.lo.y && dom.hi.z > dom.lo.z;
+      if (dom_ok && (cap == 0 || l.count > cap))
         t.error(l.count > cap ? "count" : "diameter", t.get(l.count > cap ? "count" : "diameter"),
                 fmt::format("the lattice in this region has {} sites, {} requested", cap, l.count > cap ? l.count : 1));
       src.how = l;
@@ -1145,6 +1268,18 @@ std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
                             "the diameter {}{}",
                             gap, l.diameter,
                             staggered ? "" : " (fewer particles, a longer line, or a stagger = [dx, dy, dz] to zig-zag)"));
+      }
+      // Positions are affine in the index within each parity (the stagger), so the first and last
+      // particle of each parity bound the line.
+      for (const std::size_t i : {std::size_t{0}, std::size_t{1}, l.count - 2, l.count - 1}) {
+        if (i >= l.count) continue;
+        const Vec3d x = seeding::line_position(in_plane, i);
+        if (const std::string why = outside(dom, x, l.diameter); !why.empty()) {
+          const char* key = i == 0 ? "from" : i == l.count - 1 ? "to" : "stagger";
+          t.error(key, t.get(key),
+                  fmt::format("particle {} of the line at ({:.6g}, {:.6g}, {:.6g}) {}", i, x.x, x.y, x.z, why));
+          break;
+        }
       }
       src.how = l;
       break;
@@ -1201,6 +1336,7 @@ std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
         ok = false;
       }
       if (!ok) return std::nullopt;
+      check_list_positions(t, dom, *pa, l);
       src.how = l;
       break;
     }
@@ -1209,7 +1345,7 @@ std::optional<InitSource> read_source(Table& t, const SourceContext& ctx) {
 }
 
 /// Returns the number of [[particles.init]] entries written (parsed or not).
-std::size_t read_particles(Table& t, const CaseParams& c, ParticleParams& p) {
+std::size_t read_particles(Table& t, const CaseParams& c, const std::vector<SolidCells>& blocked, ParticleParams& p) {
   p.density = t.number("density", p.density, positive);
   const bool drag_given = t.has("drag");
   const auto drag = t.choice<DragLawName>("drag", drag_names);
@@ -1241,7 +1377,8 @@ std::size_t read_particles(Table& t, const CaseParams& c, ParticleParams& p) {
   std::uint64_t index = 0;
   const fluid::FluidParams* solver = solved ? &*c.fluid->solver : nullptr;
   for (Table& s : srcs) {
-    if (auto src = read_source(s, SourceContext{c.domain, c.run.seed + index, solver})) p.init.push_back(std::move(*src));
+    if (auto src = read_source(s, SourceContext{c.domain, c.run.seed + index, solver, blocked}))
+      p.init.push_back(std::move(*src));
     ++index;
   }
   return srcs.size();
@@ -1341,7 +1478,7 @@ void cross_check(Table& top, const CaseParams& c, Loc periodic_at, Loc t_end_at)
     const double steps = c.run.t_end / c.run.dt;
     if (std::abs(steps - std::round(steps)) > 1e-6)
       top.diags().add(t_end_at, "run.t_end",
-                      fmt::format("with a solved fluid t_end must be a whole number of steps dt (t_end / dt = {})", steps));
+                      fmt::format("with a solved fluid t_end must be a whole number of steps dt (t_end / dt = {:.6g})", steps));
   }
 }
 
@@ -1367,9 +1504,10 @@ void parse_root(const toml::table& root, Diags& d, std::string_view default_name
     if (c.domain.planar && c.gravity.z != 0.0)
       t->error("acceleration", t->get("acceleration"), "must have a zero z component in a planar (2D) domain");
   }
+  std::vector<SolidCells> blocked;   // the cells of each [[fluid.solid]], for the particle sources
   if (auto t = top.table("fluid")) {
     FluidPhaseParams f;
-    read_fluid(*t, c, f);
+    read_fluid(*t, c, f, blocked);
     c.fluid = std::move(f);
   }
   const bool solved = c.fluid && c.fluid->solved();
@@ -1377,7 +1515,7 @@ void parse_root(const toml::table& root, Diags& d, std::string_view default_name
   std::size_t n_init = 0;
   if (auto t = top.table("particles")) {
     particles = true;
-    n_init = read_particles(*t, c, c.particles);
+    n_init = read_particles(*t, c, blocked, c.particles);
   } else if (!top.has("particles") && !solved) {
     top.missing("particles", "a [particles] table (or a solved fluid: [fluid.grid], ...)");
   }
@@ -1485,6 +1623,25 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
   return std::nullopt;
 }
 
+/// toml++'s description of a syntax error, with a plainer reading where toml++ names a symptom
+/// rather than the cause: a string left open at the end of its line ("unescaped control
+/// characters"), and an unquoted word read as a failed `true`/`false`.
+std::string explain(std::string_view description, std::string_view text, Loc at) {
+  // The character at the error position (lines and columns are 1-based, columns in characters).
+  std::size_t i = 0;
+  for (std::uint32_t l = 1; l < at.line && i < text.size(); ++i)
+    if (text[i] == '\n') ++l;
+  for (std::uint32_t c = 1; c < at.column && i < text.size(); ++i)
+    if ((static_cast<unsigned char>(text[i]) & 0xc0) != 0x80) ++c;
+  while (i < text.size() && (static_cast<unsigned char>(text[i]) & 0xc0) == 0x80) ++i;
+  const char here = i < text.size() ? text[i] : '\n';
+  if (description.find("unescaped control characters") != std::string_view::npos && (here == '\n' || here == '\r'))
+    return "a string is not closed on its line (a missing '\"' or '\'')";
+  if (description.starts_with("Error while parsing boolean"))
+    return std::string(description) + " (a string value needs quotes: \"...\")";
+  return std::string(description);
+}
+
 }  // namespace
 
 CaseParams read_case_string(std::string_view toml_text, std::string_view file_name) {
@@ -1495,7 +1652,7 @@ CaseParams read_case_string(std::string_view toml_text, std::string_view file_na
   try {
     root = toml::parse(toml_text, file_name);
   } catch (const toml::parse_error& e) {
-    d.add(loc_of(e.source()), "", fmt::format("TOML syntax error: {}", e.description()));
+    d.add(loc_of(e.source()), "", "TOML syntax error: " + explain(e.description(), toml_text, loc_of(e.source())));
     throw CaseFileError(d.take());
   }
   parse_root(root, d, stem_name(file_name), c);

@@ -82,10 +82,13 @@ TEST_CASE("cli: bad case file -> non-zero exit, located messages, nothing writte
   CHECK(r.err.find("bad.toml:14:9: particles.init[0].count: expected an integer >= 1, got -4") != std::string::npos);
   CHECK(!fs::exists(out));
 
-  // Particles that cannot be placed: also refused before any output.
+  // Particles that cannot be placed (a second source overlapping the first: only seeding sees
+  // that): also refused before any output.
   write(dir.path() / "overlap.toml", std::string(good_case).replace(std::string(good_case).find("kind = \"random\""),
                                                                       std::string("kind = \"random\"\ncount = 10\ndiameter = 0.001").size(),
-                                                                      "kind = \"list\"\npositions = [[0.005, 0.005, 0.005], [0.0055, 0.005, 0.005]]\ndiameters = 0.001"));
+                                                                      "kind = \"list\"\npositions = [[0.005, 0.005, 0.005]]\ndiameters = 0.001\n"
+                                                                      "[[particles.init]]\nkind = \"list\"\npositions = [[0.0055, 0.005, 0.005]]\n"
+                                                                      "diameters = 0.001"));
   const Result r2 = run(exe, "run '" + (dir.path() / "overlap.toml").string() + "' --quiet --output '" + out.string() + "'",
                         dir.path());
   CHECK(r2.rc == 3);
