@@ -7,12 +7,19 @@
 // Everything is validated (case file parsed, particles seeded, fluid solver built) before the
 // output folder is created, so a bad case writes nothing. Exit status: 0 success, 1 usage error,
 // 2 invalid case file (also a fluid grid the solver refuses), 3 the particles cannot be placed,
-// 4 an I/O or run-time failure.
+// 4 an I/O or run-time failure. A usage error (an unknown command or option, a bad --threads, a
+// missing case file) is one line, "sluice: error: ...", and exit status 1.
+#include <charconv>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <system_error>
 #include <stdexcept>
+#include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -27,6 +34,37 @@
 namespace {
 
 enum Exit : int { ok = 0, usage = 1, bad_case = 2, bad_seeding = 3, failure = 4 };
+
+/// Most threads `--threads` accepts: far above any machine sluice runs on, far below what would
+/// exhaust the system creating them.
+constexpr int max_threads = 1024;
+
+/// A usage error: one short line, and where to look. Returns the usage exit status.
+int usage_error(const std::string& what) {
+  std::cerr << "sluice: error: " << what << "\n(see sluice --help, sluice run --help)\n";
+  return usage;
+}
+
+/// `--threads` text -> a thread count, or the reason it is none.
+std::optional<int> parse_threads(const std::string& text, std::string& why) {
+  int n = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
+  if (ec != std::errc() || end != text.data() + text.size() || n < 1 || n > max_threads) {
+    why = fmt::format("--threads expects a whole number from 1 to {}, got '{}'", max_threads, text);
+    return std::nullopt;
+  }
+  return n;
+}
+
+/// The case file must be a readable file; the reason if not.
+std::string case_file_problem(const std::string& file) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(file, ec);
+  if (!std::filesystem::exists(st)) return fmt::format("no case file '{}' (no such file)", file);
+  if (std::filesystem::is_directory(st)) return fmt::format("the case file '{}' is a directory", file);
+  if (!std::ifstream(file)) return fmt::format("cannot read the case file '{}'", file);
+  return {};
+}
 
 /// Parses and builds the scene; prints the problems and returns the exit code on failure.
 int prepare(const std::string& file, sluice::CaseParams& params, sluice::Scene& scene) {
@@ -55,25 +93,61 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::string case_file;
-  int threads = 0;
+  std::string threads_text;
   std::string output_dir;
   bool quiet = false;
   CLI::App* run = app.add_subcommand("run", "run a case");
-  run->add_option("case", case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
-  run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::PositiveNumber);
-  run->add_option("--output", output_dir, "output folder (default: run.output_dir of the case)");
+  run->add_option("case", case_file, "case file (TOML)")->required();
+  run->add_option("--threads", threads_text, "OpenMP threads, 1 to 1024 (default: OMP_NUM_THREADS or all cores)")
+      ->type_name("N");
+  run->add_option("--output", output_dir, "output folder (default: run.output_dir of the case)")->type_name("DIR");
   run->add_flag("--quiet", quiet, "no progress line and no summary on stdout");
 
   CLI::App* check = app.add_subcommand("check", "validate a case and print its scene");
-  check->add_option("case", case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  check->add_option("case", case_file, "case file (TOML)")->required();
 
+  // A first word that is no command: CLI11 would only say that a command is required.
+  if (argc > 1 && argv[1][0] != '-' && std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "check")
+    return usage_error(fmt::format("unknown command '{}' (the commands are run and check)", argv[1]));
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e) == 0 ? ok : usage;
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e) == 0 ? ok : usage;
+  } catch (const CLI::ExtrasError&) {
+    // Name the first argument that is not understood (CLI11 lists them in reverse).
+    const CLI::App* sub = *run ? run : check;
+    for (int i = 2; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--threads" || a == "--output") {
+        ++i;
+        continue;
+      }
+      if (a.rfind("--threads=", 0) == 0 || a.rfind("--output=", 0) == 0 || a == "--quiet" || a == "-h" ||
+          a == "--help")
+        continue;
+      if (a.rfind('-', 0) == 0) {
+        const bool near_threads = a.rfind("--thread", 0) == 0 || a == "-t" || a == "-j";
+        return usage_error(fmt::format("unknown option '{}' for sluice {}{}", a, sub->get_name(),
+                                       near_threads ? " (did you mean --threads?)" : ""));
+      }
+      if (a != case_file) return usage_error(fmt::format("unexpected argument '{}': give one case file", a));
+    }
+    return usage_error("unexpected arguments");
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? ok : usage;
+    if (argc == 1) return usage_error("no command: sluice run CASE.toml or sluice check CASE.toml");
+    if (std::string_view(e.what()) == "case is required") return usage_error("no case file given");
+    return usage_error(e.what());
   }
+  std::optional<int> threads;
+  if (!threads_text.empty() || run->count("--threads") > 0) {
+    std::string why;
+    threads = parse_threads(threads_text, why);
+    if (!threads) return usage_error(why);
+  }
+  if (run->count("--output") > 0 && output_dir.empty()) return usage_error("--output expects a folder, got ''");
+  if (const std::string why = case_file_problem(case_file); !why.empty()) return usage_error(why);
 
   sluice::CaseParams params;
   sluice::Scene scene;
@@ -85,7 +159,7 @@ int main(int argc, char** argv) {
     return ok;
   }
 
-  if (threads > 0) omp_set_num_threads(threads);
+  if (threads) omp_set_num_threads(*threads);
   sluice::RunOptions opt;
   opt.output_dir = std::filesystem::path(output_dir.empty() ? params.run.output_dir : output_dir);
   opt.progress = quiet ? nullptr : &std::cout;

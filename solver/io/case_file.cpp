@@ -1555,6 +1555,8 @@ std::string stem_name(std::string_view file_name) {
 /// and its table of whitespace reaches __builtin_unreachable for most code points (undefined
 /// behaviour; toml++ issues #190 and #295). Outside strings and comments TOML is ASCII anyway.
 /// A small lexer: it tracks only comments and the four kinds of string.
+/// A quote opens a string only where TOML allows one (after whitespace, `=`, `[`, `,`, `{`, `.`
+/// or at a line start): toml++ reads a value such as `0"...` on through the quote.
 std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view file_name) {
   enum class In { code, comment, basic, literal, ml_basic, ml_literal } in = In::code;
   std::uint32_t line = 1, column = 1;
@@ -1563,6 +1565,7 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
   };
   const auto at = [&](std::size_t i, std::string_view s) { return text.substr(i, s.size()) == s; };
   bool after_line_end_backslash = false;   // in a multi-line basic string, skipping to the next text
+  char prev = '\n';                        // the previous character in code
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto ch = static_cast<unsigned char>(text[i]);
     if ((ch < 0x20 && ch != '\t' && ch != '\n' && ch != '\r') || ch == 0x7f)
@@ -1580,22 +1583,26 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
     if (after_line_end_backslash && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r')
       after_line_end_backslash = false;
     switch (in) {
-      case In::code:
+      case In::code: {
+        const bool may_open = std::string_view(" \t\r\n=[,{.").find(prev) != std::string_view::npos;
+        prev = static_cast<char>(ch);
         if (ch == '#') in = In::comment;
+        else if (!may_open) break;
         else if (at(i, "\"\"\"")) in = In::ml_basic, i += 2, column += 2;
         else if (at(i, "'''")) in = In::ml_literal, i += 2, column += 2;
         else if (ch == '"') in = In::basic;
         else if (ch == '\'') in = In::literal;
         break;
+      }
       case In::comment:
-        if (ch == '\n') in = In::code;
+        if (ch == '\n') in = In::code, prev = '\n';
         break;
-      case In::basic:
+      case In::basic:   // an unterminated string (closed by the end of the line) is toml++'s to report
         if (ch == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i, ++column;   // an escape
-        else if (ch == '"' || ch == '\n') in = In::code;   // an unterminated string is toml++'s to report
+        else if (ch == '"' || ch == '\n') in = In::code, prev = static_cast<char>(ch);
         break;
       case In::literal:
-        if (ch == '\'' || ch == '\n') in = In::code;
+        if (ch == '\'' || ch == '\n') in = In::code, prev = static_cast<char>(ch);
         break;
       case In::ml_basic:
         if (ch == '\\') {
@@ -1604,14 +1611,14 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
           if (j < text.size() && text[j] == '\n') after_line_end_backslash = true;
           else if (i + 1 < text.size()) ++i, ++column;   // an escape: skip its character
         } else if (at(i, "\"\"\"")) {
-          in = In::code;
+          in = In::code, prev = '"';
           i += 2, column += 2;
           while (i + 1 < text.size() && text[i + 1] == '"') ++i, ++column;   // quotes before the end are content
         }
         break;
       case In::ml_literal:
         if (at(i, "'''")) {
-          in = In::code;
+          in = In::code, prev = '\'';
           i += 2, column += 2;
           while (i + 1 < text.size() && text[i + 1] == '\'') ++i, ++column;
         }

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <initializer_list>
 #include <sys/wait.h>
 
 #include "tests/support/temp_dir.hpp"
@@ -165,4 +167,42 @@ x_hi = { kind = "outflow" }
   CHECK(fs::exists(out / "fluid.xmf"));
   CHECK(fs::exists(out / "snapshot_000001.h5"));
   CHECK(!fs::exists(out / "particles.xmf"));
+}
+
+TEST_CASE("cli: usage errors are one short line each, with exit status 1") {
+  const fs::path exe = sluice_exe();
+  REQUIRE_MESSAGE(fs::exists(exe), "sluice executable missing: " << exe.string());
+  sluice::testing::TempDir dir("cli_usage");
+  write(dir.path() / "good.toml", good_case);
+  // Strings joined by append: GCC 12 misreads chained operator+ (-Wrestrict, GCC bug 105329).
+  const auto cat = [](std::initializer_list<std::string_view> parts) {
+    std::string s;
+    for (std::string_view p : parts) s.append(p);
+    return s;
+  };
+  const std::string good = cat({"'", (dir.path() / "good.toml").string(), "'"});
+  const std::string folder = dir.path().string();
+  const std::pair<std::string, std::string> cases[] = {
+      {cat({"run ", good, " --threads 0"}), "sluice: error: --threads expects a whole number from 1 to 1024, got '0'"},
+      {cat({"run ", good, " --threads abc"}), "sluice: error: --threads expects a whole number from 1 to 1024, got 'abc'"},
+      {cat({"run ", good, " --threads 1.5"}), "sluice: error: --threads expects a whole number from 1 to 1024, got '1.5'"},
+      {cat({"run ", good, " --threads 100000"}), "sluice: error: --threads expects a whole number from 1 to 1024, got '100000'"},
+      {cat({"run ", good, " --thread 2"}), "sluice: error: unknown option '--thread' for sluice run (did you mean --threads?)"},
+      {cat({"run ", good, " --bogus"}), "sluice: error: unknown option '--bogus' for sluice run"},
+      {cat({"check ", good, " extra"}), "sluice: error: unexpected argument 'extra': give one case file"},
+      {cat({"run ", good, " --output ''"}), "sluice: error: --output expects a folder, got ''"},
+      {"run missing.toml", "sluice: error: no case file 'missing.toml' (no such file)"},
+      {cat({"check '", folder, "'"}), cat({"sluice: error: the case file '", folder, "' is a directory"})},
+      {"run", "sluice: error: no case file given"},
+      {"", "sluice: error: no command: sluice run CASE.toml or sluice check CASE.toml"},
+      {cat({"frobnicate ", good}), "sluice: error: unknown command 'frobnicate' (the commands are run and check)"},
+  };
+  for (const auto& [args, message] : cases) {
+    CAPTURE(args);
+    const Result r = run(exe, args, dir.path());
+    CHECK(r.rc == 1);
+    CHECK(r.err == cat({message, "\n(see sluice --help, sluice run --help)\n"}));
+    CHECK(r.out.empty());
+  }
+  CHECK(!fs::exists(dir.path() / "out"));
 }
