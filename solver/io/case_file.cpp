@@ -1565,7 +1565,7 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
   };
   const auto at = [&](std::size_t i, std::string_view s) { return text.substr(i, s.size()) == s; };
   bool after_line_end_backslash = false;   // in a multi-line basic string, skipping to the next text
-  char prev = '\n';                        // the previous character in code
+  char prev = '\n', prev2 = '\n';           // the previous two characters in code
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto ch = static_cast<unsigned char>(text[i]);
     if ((ch < 0x20 && ch != '\t' && ch != '\n' && ch != '\r') || ch == 0x7f)
@@ -1584,8 +1584,10 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
       after_line_end_backslash = false;
     switch (in) {
       case In::code: {
-        const bool may_open = std::string_view(" \t\r\n=[,{.").find(prev) != std::string_view::npos;
-        prev = static_cast<char>(ch);
+        // `.` only between keys: after a digit it is a number's point (`5.'x'`).
+        const bool may_open = std::string_view(" \t\r\n=[,{.").find(prev) != std::string_view::npos &&
+                              !(prev == '.' && prev2 >= '0' && prev2 <= '9');
+        prev2 = prev, prev = static_cast<char>(ch);
         if (ch == '#') in = In::comment;
         else if (!may_open) break;
         else if (at(i, "\"\"\"")) in = In::ml_basic, i += 2, column += 2;
