@@ -339,7 +339,19 @@ double requested_fraction(const RandomSource& src, bool planar) {
 }
 
 std::size_t lattice_capacity(const LatticeSource& src, const Domain& domain) {
-  return lattice_sites(src, domain).sites.size();
+  // Counted per axis as lattice_sites places them, without building the sites: a region much
+  // larger than the pitch has more sites than memory holds (the parser asks before seeding).
+  const double pitch = src.spacing > 0.0 ? src.spacing : default_lattice_pitch * src.diameter.d_max;
+  double sites = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    const AxisRange r = centre_range(domain, src.lo, src.hi, k, 0.5 * src.diameter.d_max);
+    if (domain.planar && k == 2) continue;
+    if (r.whole) sites *= std::floor((r.hi - r.lo) / pitch);
+    else if (r.hi >= r.lo) sites *= std::floor((r.hi - r.lo) / pitch) + 1.0;
+    else sites = 0.0;
+  }
+  constexpr double most = 9.0e18;   // below 2^63: the cast is exact enough and defined
+  return sites < most ? static_cast<std::size_t>(sites) : static_cast<std::size_t>(most);
 }
 
 std::size_t particle_count(const std::vector<InitSource>& sources, const Domain& domain) {
