@@ -27,6 +27,7 @@ namespace {
 /// Collision counts of one drift, whichever drift ran.
 struct DriftCounts {
   std::size_t pp = 0, wall = 0, tc_elastic = 0, restarts = 0;
+  std::size_t contacts = 0, wall_contacts = 0, sweeps = 0, contact_events = 0;   // enduring contacts
   double max_overlap = 0.0;
 };
 
@@ -35,7 +36,8 @@ struct CollidingDrift {
   CollisionEngine& engine;
   DriftCounts operator()(ParticleStore& s, double t, double dt) const {
     const DriftStats st = engine.drift(s, t, dt);
-    return {st.pp_collisions, st.wall_collisions, st.tc_elastic, st.restarts, st.max_overlap};
+    return {st.pp_collisions, st.wall_collisions, st.tc_elastic, st.restarts, st.contacts, st.wall_contacts,
+            st.contact_sweeps, st.contact_events, st.max_overlap};
   }
 };
 
@@ -44,7 +46,7 @@ struct FreeDrift {
   const Domain& domain;
   CollisionRecorder* recorder = nullptr;   ///< wall impacts recorded here (null: none)
   DriftCounts operator()(ParticleStore& s, double t, double dt) const {
-    return {0, free_flight(s, domain, dt, recorder, t).wall_collisions, 0, 0, 0.0};
+    return {0, free_flight(s, domain, dt, recorder, t).wall_collisions, 0, 0, 0, 0, 0, 0, 0.0};
   }
 };
 
@@ -78,6 +80,12 @@ void add_drift(RunSummary& sum, const DriftCounts& c) {
   sum.wall_collisions += c.wall;
   sum.tc_elastic += c.tc_elastic;
   sum.restarts += c.restarts;
+  sum.contact_pairs += c.contacts;
+  sum.contact_walls += c.wall_contacts;
+  sum.contact_sweeps += c.sweeps;
+  sum.contact_sweeps_max = std::max(sum.contact_sweeps_max, c.sweeps);
+  sum.contact_events += c.contact_events;
+  ++sum.drifts;
   sum.max_overlap = std::max(sum.max_overlap, c.max_overlap);
 }
 

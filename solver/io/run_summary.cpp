@@ -25,6 +25,12 @@ std::string RunSummary::text() const {
     s += fmt::format("  throughput {:.4g} particle-steps/s (kick + drift)\n", particle_steps_per_s());
     s += fmt::format("  collisions {} particle-particle, {} wall, {} made elastic by the TC model; {} restarts\n",
                      pp_collisions, wall_collisions, tc_elastic, restarts);
+    if (contact_pairs + contact_walls + contact_events > 0 && drifts > 0)
+      s += fmt::format("  enduring contacts {:.4g} pairs and {:.4g} walls per step, {:.3g} sweeps per step (at most {}); "
+                       "{} slow events (contacts, not collisions)\n",
+                       static_cast<double>(contact_pairs) / static_cast<double>(drifts),
+                       static_cast<double>(contact_walls) / static_cast<double>(drifts),
+                       static_cast<double>(contact_sweeps) / static_cast<double>(drifts), contact_sweeps_max, contact_events);
     s += fmt::format("  largest relative overlap after a drift {:.3g}; {} snapshots\n", max_overlap, snapshots);
   }
   if (fluid) {
@@ -84,6 +90,7 @@ std::string RunSummary::text() const {
 }
 
 std::string RunSummary::json() const {
+  const auto mean = [this](std::size_t sum) { return drifts > 0 ? static_cast<double>(sum) / static_cast<double>(drifts) : 0.0; };
   std::string name;
   for (char c : case_name) {
     if (c == '"' || c == '\\') name += '\\';
@@ -137,10 +144,13 @@ std::string RunSummary::json() const {
       "  \"wall_time_s\": {{\"total\": {:.6g}, \"kick\": {:.6g}, \"drift\": {:.6g}, \"fluid\": {:.6g}, \"output\": {:.6g}}},\n"
       "  \"particle_steps_per_s\": {:.6g},\n"
       "  \"collisions\": {{\"particle_particle\": {}, \"wall\": {}, \"tc_elastic\": {}}},\n"
+      "  \"enduring_contacts\": {{\"mean_pair_contacts\": {:.6g}, \"mean_wall_contacts\": {:.6g}, "
+      "\"mean_sweeps\": {:.6g}, \"max_sweeps\": {}, \"slow_events\": {}}},\n"
       "  \"restarts\": {},\n  \"max_overlap\": {:.6g}{}{}\n}}\n",
       output_format_version, SLUICE_VERSION, name, particles, steps, t_end, dt, threads, snapshots, wall_total,
       wall_kick, wall_drift, wall_fluid, wall_output, particle_steps_per_s(), pp_collisions, wall_collisions,
-      tc_elastic, restarts, max_overlap, fluid_json, coupling_json);
+      tc_elastic, mean(contact_pairs), mean(contact_walls), mean(contact_sweeps), contact_sweeps_max, contact_events,
+      restarts, max_overlap, fluid_json, coupling_json);
 }
 
 void RunSummary::write(const std::filesystem::path& dir) const {

@@ -70,6 +70,11 @@ struct RunSummary {
   // Wall time [s] by phase; total includes everything from the first step to the last output.
   double wall_kick = 0.0, wall_drift = 0.0, wall_fluid = 0.0, wall_output = 0.0, wall_total = 0.0;
   std::size_t pp_collisions = 0, wall_collisions = 0, tc_elastic = 0, restarts = 0;
+  /// Enduring contacts (particles.collisions.contact_speed > 0): sums over the drifts of the
+  /// network's active pair and wall contacts and of its Gauss-Seidel sweeps, the largest sweep
+  /// count of one drift, and the events slower than contact_speed (contacts, not collisions).
+  std::size_t contact_pairs = 0, contact_walls = 0, contact_sweeps = 0, contact_sweeps_max = 0, contact_events = 0;
+  std::uint64_t drifts = 0;          ///< drifts with collisions (the means' denominator)
   double max_overlap = 0.0;          ///< largest relative overlap after any drift [-]
   std::optional<FluidRunSummary> fluid;   ///< only with a solved fluid
   std::optional<CouplingRunSummary> coupling;   ///< only with particles and a solved fluid
