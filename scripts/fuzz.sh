@@ -9,6 +9,8 @@
 # then merges them into fuzz/corpus/ (minimised with -merge=1: only inputs that add coverage).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# FUZZ_SEED: libFuzzer's random seed (0, the default, draws one; the test run fixes it, so that
+# it explores the same inputs on every machine and a finding is reproducible).
 seconds="${1:-60}"
 keep="${2:-}"
 bash scripts/deps.sh
@@ -31,7 +33,7 @@ mkdir -p build/fuzz/found build/fuzz/artifacts build/fuzz/seeds
 for f in cases/*/case.toml; do cp "$f" "build/fuzz/seeds/$(basename "$(dirname "$f")").toml"; done
 cp tests/io/bad_cases/*.toml build/fuzz/seeds/
 echo "fuzzing the case-file reader for ${seconds} s (log: build/fuzz/fuzz.log)"
-if ! build/fuzz/case_file_fuzzer -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+if ! build/fuzz/case_file_fuzzer -max_total_time="$seconds" -seed="${FUZZ_SEED:-0}" -timeout=10 -rss_limit_mb=2048 \
      -artifact_prefix=build/fuzz/artifacts/ -print_final_stats=1 \
      build/fuzz/found fuzz/corpus build/fuzz/seeds > build/fuzz/fuzz.log 2>&1; then
   tail -n 60 build/fuzz/fuzz.log

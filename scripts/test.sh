@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The test command: installs dependencies, builds, runs the default test suite with CTest.
 # Tests whose name carries [long] are excluded here; run them with scripts/test.sh --long.
-# Then a 60 s fuzz run of the case-file reader (scripts/fuzz.sh; clang, libFuzzer, ASan+UBSan).
+# Then a 60 s fuzz run of the case-file reader with a fixed seed (scripts/fuzz.sh; clang,
+# libFuzzer, ASan+UBSan).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -11,4 +12,4 @@ if [ "${1:-}" = "--long" ]; then
 else
   ctest "${args[@]}" -E '\[long\]'
 fi
-bash scripts/fuzz.sh 60
+FUZZ_SEED=1 bash scripts/fuzz.sh 60
