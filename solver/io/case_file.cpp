@@ -1583,11 +1583,15 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
                                              : " first on the line after a line-ending backslash (sluice's TOML "
                                                "reader cannot skip to it: put it on the line before)"));
     }
-    // Every TOML escape is ASCII (\b \t \n \f \r \" \\ \uXXXX \UXXXXXXXX, or a line end).
-    if (ch == '\\' && (in == In::basic || in == In::ml_basic) && i + 1 < text.size() &&
-        static_cast<unsigned char>(text[i + 1]) >= 0x80) {
-      ++column;
-      return fail("a backslash in a string followed by a non-ASCII character, which is no escape");
+    // Every TOML escape is ASCII (\b \t \n \f \r \" \\ \uXXXX \UXXXXXXXX, or a line end). After a
+    // backslash and spaces toml++ looks for the line end and tests what it meets for whitespace.
+    if (ch == '\\' && (in == In::basic || in == In::ml_basic)) {
+      std::size_t j = i + 1;
+      while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) ++j;
+      if (j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80) {
+        ++column;
+        return fail("a backslash in a string followed by a non-ASCII character, which is no escape");
+      }
     }
     if (after_line_end_backslash && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r')
       after_line_end_backslash = false;
