@@ -184,8 +184,8 @@ TEST_CASE("touching pair with e = 0: one collision, then never again (dt_c = 0 d
   CollisionEngine eng(dom, CollisionParams{{0.0, 0.0}});
   DriftStats st = eng.drift(s, 0.0, 1e-3);
   CHECK(st.pp_collisions == 1);
-  CHECK(s.velocity(0).x == doctest::Approx(0.5e-3).epsilon(1e-12));  // e = 0: common velocity
-  CHECK(s.velocity(1).x == doctest::Approx(0.5e-3).epsilon(1e-12));
+  CHECK(s.velocity(0).x == doctest::Approx(0.5e-3).epsilon(1e-12).scale(0));  // e = 0: common velocity
+  CHECK(s.velocity(1).x == doctest::Approx(0.5e-3).epsilon(1e-12).scale(0));
   for (int k = 1; k < 100; ++k) {
     st = eng.drift(s, k * 1e-3, 1e-3);
     CHECK(st.pp_collisions == 0);
@@ -264,12 +264,12 @@ TEST_CASE("logs: wall impact record and per-particle pp counts") {
   CHECK(st.wall_collisions == 1);
   CHECK(w.id == 7);
   CHECK(w.t == doctest::Approx(1.15).epsilon(1e-12));
-  CHECK(w.x.x == doctest::Approx(0.05).epsilon(1e-12));
+  CHECK(w.x.x == doctest::Approx(0.05).epsilon(1e-12).scale(0));
   CHECK(w.vn == doctest::Approx(1.0).epsilon(1e-12));
   CHECK(w.vt == doctest::Approx(1.0).epsilon(1e-12));
   CHECK(w.angle_deg == doctest::Approx(45.0).epsilon(1e-12));
   CHECK(w.wall == 0);
-  CHECK(s.velocity(0).x == doctest::Approx(0.5).epsilon(1e-12));  // e_w = 0.5, mu_w = 0
+  CHECK(s.velocity(0).x == doctest::Approx(0.5).epsilon(1e-12).scale(0));  // e_w = 0.5, mu_w = 0
 
   SceneSpec sp;
   sp.cells = {4, 4, 4};

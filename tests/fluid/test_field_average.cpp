@@ -72,8 +72,8 @@ TEST_CASE("field average: a constant field averages to itself, every field, 2D a
     CHECK(avg.has(AveragedField::alpha_f));
     run(avg, s, 0.1, 1.0, 10, [&](double t) { set_fields(s, t, 0.0); });
     REQUIRE(avg.has_data());
-    CHECK(avg.averaged_from() == doctest::Approx(0.3).epsilon(1e-15));
-    CHECK(avg.averaged_to() == doctest::Approx(0.7).epsilon(1e-15));
+    CHECK(avg.averaged_from() == doctest::Approx(0.3).epsilon(1e-15).scale(0));
+    CHECK(avg.averaged_to() == doctest::Approx(0.7).epsilon(1e-15).scale(0));
     CellArray m;
     for (const AveragedField f : every_field) {
       if (!avg.has(f)) continue;
@@ -84,7 +84,7 @@ TEST_CASE("field average: a constant field averages to itself, every field, 2D a
         const double want = f == AveragedField::mu_t ? ke->eddy_viscosity()[c]
                             : f == AveragedField::k  ? ke->k()[c]
                                                      : value(f, c, 0.0, 0.0);
-        CHECK(m[c] == doctest::Approx(want).epsilon(1e-14));
+        CHECK(m[c] == doctest::Approx(want).epsilon(1e-14).scale(0));
       }
     }
   }
@@ -102,8 +102,8 @@ TEST_CASE("field average: a field linear in time averages to its value at the wi
     FieldAverage avg(s, {w.start, w.end}, 0.1, 1.0);
     run(avg, s, 0.1, 1.0, 10, [&](double t) { set_fields(s, t, 3.0); });
     const double end = std::min(w.end, 1.0), mid = 0.5 * (w.start + end);
-    CHECK(avg.averaged_from() == doctest::Approx(w.start).epsilon(1e-15));
-    CHECK(avg.averaged_to() == doctest::Approx(end).epsilon(1e-15));
+    CHECK(avg.averaged_from() == doctest::Approx(w.start).epsilon(1e-15).scale(0));
+    CHECK(avg.averaged_to() == doctest::Approx(end).epsilon(1e-15).scale(0));
     CellArray m;
     for (const AveragedField f : {AveragedField::u, AveragedField::v, AveragedField::p, AveragedField::alpha_f}) {
       avg.mean(f, m);
@@ -113,7 +113,7 @@ TEST_CASE("field average: a field linear in time averages to its value at the wi
   SUBCASE("the mean so far, mid-window, is that of the span averaged so far") {
     FieldAverage avg(s, {0.2, 0.9}, 0.1, 1.0);
     run(avg, s, 0.1, 1.0, 6, [&](double t) { set_fields(s, t, 3.0); });
-    CHECK(avg.averaged_to() == doctest::Approx(0.6).epsilon(1e-15));
+    CHECK(avg.averaged_to() == doctest::Approx(0.6).epsilon(1e-15).scale(0));
     CellArray m;
     avg.mean(AveragedField::p, m);
     for (std::size_t c = 0; c < m.size(); ++c) CHECK(m[c] == doctest::Approx(value(AveragedField::p, c, 0.4, 3.0)).epsilon(1e-13));

@@ -49,7 +49,7 @@ TEST_CASE("fluid: inlet k from the local face speed follows the profile") {
   const double shape[4] = {0.4375, 0.9375, 0.9375, 0.4375};
   for (int f = 0; f < 4; ++f) {
     const double u = shape[f] * u_peak, k = 1.5 * (intensity * u) * (intensity * u);
-    CHECK(in[f].k == doctest::Approx(k).epsilon(1e-14));
+    CHECK(in[f].k == doctest::Approx(k).epsilon(1e-14).scale(0));
   }
   CHECK(in[0].k < in[1].k);
 }
@@ -60,8 +60,8 @@ TEST_CASE("fluid: inlet k from the side's mean speed is one k over the inlet fac
   const double u_mean = 0.6875 * u_peak, k = 1.5 * (intensity * u_mean) * (intensity * u_mean);
   const double eps = inlet_epsilon(k, length_scale, KEpsilonConstants{}.c_mu);
   for (const BoundaryFace& bf : in) {
-    CHECK(bf.k == doctest::Approx(k).epsilon(1e-14));
-    CHECK(bf.eps == doctest::Approx(eps).epsilon(1e-14));
+    CHECK(bf.k == doctest::Approx(k).epsilon(1e-14).scale(0));
+    CHECK(bf.eps == doctest::Approx(eps).epsilon(1e-14).scale(0));
     CHECK(std::abs(bf.u.x) > 0.0);   // the velocity stays the profile's
   }
   CHECK(in[0].u.x != in[1].u.x);

@@ -180,7 +180,7 @@ TEST_CASE("fluid: a pressure outlet under gravity is hydrostatic and gives Poise
     CHECK(hi - lo < 1e-6);
   }
   const double drop = (piezo(10, 5) - piezo(30, 5)) / (g.centre(0, 30) - g.centre(0, 10));
-  CHECK(drop == doctest::Approx(0.12).epsilon(5e-3));
+  CHECK(drop == doctest::Approx(0.12).epsilon(5e-3).scale(0));
   // The level is the outlet's: 100 Pa at the origin's height, extrapolated half a cell.
   CHECK(piezo(39, 5) == doctest::Approx(100.0 + 0.12 * 0.05).epsilon(1e-4));
 }

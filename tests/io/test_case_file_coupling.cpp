@@ -333,9 +333,9 @@ TEST_CASE("case file, coupling: line_min_separation counts the stagger exactly")
   l.stagger = {0.5, 0, 0};   // perpendicular: sqrt(1 + 0.25)
   CHECK(seeding::line_min_separation(l) == doctest::Approx(std::sqrt(1.25)).epsilon(1e-15));
   l.stagger = {0, 0.8, 0};   // along: odd particle i + 0.8 is 0.2 from even particle i + 1
-  CHECK(seeding::line_min_separation(l) == doctest::Approx(0.2).epsilon(1e-12));
+  CHECK(seeding::line_min_separation(l) == doctest::Approx(0.2).epsilon(1e-12).scale(0));
   l.stagger = {0, 2.9, 0};   // 3 steps minus 2.9: particle 1 at 3.9 vs particle 4 at 4
-  CHECK(seeding::line_min_separation(l) == doctest::Approx(0.1).epsilon(1e-12));
+  CHECK(seeding::line_min_separation(l) == doctest::Approx(0.1).epsilon(1e-12).scale(0));
   l.count = 2;               // only particles 0 and 1: 1 + 2.9
   l.to = {0, 1, 0};
   CHECK(seeding::line_min_separation(l) == doctest::Approx(3.9).epsilon(1e-15));
@@ -348,8 +348,8 @@ TEST_CASE("case file, coupling: the seed-scene cases hold the paper's values") {
         read_case_file(std::filesystem::path(SLUICE_SOURCE_DIR) / "cases" / name / "case.toml");
     CHECK(c.particles.buoyancy == (std::string(name) == "sudden_expansion_buoyancy"));
     CHECK(c.run.t_end == 8.82e-2);
-    CHECK(c.domain.hi.x - c.domain.lo.x == doctest::Approx(0.2));
-    CHECK(c.domain.hi.y - c.domain.lo.y == doctest::Approx(0.03));
+    CHECK(c.domain.hi.x - c.domain.lo.x == doctest::Approx(0.2).scale(0));
+    CHECK(c.domain.hi.y - c.domain.lo.y == doctest::Approx(0.03).scale(0));
     CHECK(c.domain.periodic(0));
     CHECK(!c.domain.periodic(1));
     CHECK(c.particles.density == 2650.0);
@@ -367,8 +367,8 @@ TEST_CASE("case file, coupling: the seed-scene cases hold the paper's values") {
     CHECK(line.diameter == 4e-4);
     CHECK(line.velocity.from_inlet);
     CHECK(line.from.x == 0.0);
-    CHECK(line.from.y == doctest::Approx(0.005 + 2e-4));
-    CHECK(line.to.y == doctest::Approx(0.03 - 2e-4));
+    CHECK(line.from.y == doctest::Approx(0.005 + 2e-4).scale(0));
+    CHECK(line.to.y == doctest::Approx(0.03 - 2e-4).scale(0));
     CHECK(seeding::line_min_separation(line) > line.diameter);   // the zig-zag keeps them apart
     const auto& rnd = std::get<RandomSource>(c.particles.init[1].how);
     CHECK(rnd.count == 3000);

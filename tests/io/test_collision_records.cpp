@@ -139,8 +139,8 @@ TEST_CASE("records: two spheres head-on give one pair impact with the approach s
   CHECK(rec.pair_count(0) == 0);
   CHECK(rec.pair_count(1000) == 0);  // beyond the counts vector
   // Post-collision velocities: e = 0.9 head-on, equal masses (the record did not disturb them).
-  CHECK(s.velocity(0).x == doctest::Approx(-0.9).epsilon(1e-14));
-  CHECK(s.velocity(1).x == doctest::Approx(0.9).epsilon(1e-14));
+  CHECK(s.velocity(0).x == doctest::Approx(-0.9).epsilon(1e-14).scale(0));
+  CHECK(s.velocity(1).x == doctest::Approx(0.9).epsilon(1e-14).scale(0));
 }
 
 TEST_CASE("records: a sphere thrown at the floor gives a wall impact on side 2 (y-lo) at the contact time") {
@@ -165,11 +165,11 @@ TEST_CASE("records: a sphere thrown at the floor gives a wall impact on side 2 (
   CHECK(w.wall == 2);
   // Tolerances: round-off of a few ulp of t ~ 1 and of the O(1) coordinates.
   CHECK(w.t == doctest::Approx(1.225).epsilon(1e-12));
-  CHECK(w.x.x == doctest::Approx(0.5 + 0.3 * 0.225).epsilon(1e-12));
-  CHECK(w.x.y == doctest::Approx(0.05).epsilon(1e-12));
+  CHECK(w.x.x == doctest::Approx(0.5 + 0.3 * 0.225).epsilon(1e-12).scale(0));
+  CHECK(w.x.y == doctest::Approx(0.05).epsilon(1e-12).scale(0));
   CHECK(w.x.z == 0.5);
   CHECK(w.v_n == 2.0);  // exact: the normal is an axis
-  CHECK(w.v_t == doctest::Approx(0.3).epsilon(1e-15));
+  CHECK(w.v_t == doctest::Approx(0.3).epsilon(1e-15).scale(0));
   CHECK(w.angle == doctest::Approx(std::atan2(2.0, 0.3)).epsilon(1e-15));
   CHECK(w.mass == doctest::Approx(2500.0 * std::numbers::pi / 6.0 * 1e-3).epsilon(1e-15));
   CHECK(s.velocity(0).y == doctest::Approx(1.0).epsilon(1e-14));  // e_w = 0.5
@@ -192,9 +192,9 @@ TEST_CASE("records: a wall impact after crossing a periodic boundary is recorded
   CHECK(eng.profile().wrap_syncs == 0);
   REQUIRE(rec.wall_impacts().size() == 1);
   const WallRec& w = rec.wall_impacts()[0];
-  CHECK(w.t == doctest::Approx(0.1).epsilon(1e-12));  // round-off of a few ulp of O(1) numbers
-  CHECK(w.x.x == doctest::Approx(0.04).epsilon(1e-12));
-  CHECK(s.position(0).x == doctest::Approx(0.05).epsilon(1e-12));  // the store is wrapped too
+  CHECK(w.t == doctest::Approx(0.1).epsilon(1e-12).scale(0));  // round-off of a few ulp of O(1) numbers
+  CHECK(w.x.x == doctest::Approx(0.04).epsilon(1e-12).scale(0));
+  CHECK(s.position(0).x == doctest::Approx(0.05).epsilon(1e-12).scale(0));  // the store is wrapped too
 }
 
 TEST_CASE("records: the engine refuses a recorder of another density") {
@@ -282,13 +282,13 @@ TEST_CASE("records: free flight records its wall bounces") {
   CHECK(w.id == 4);
   CHECK(w.wall == 1);  // x-hi
   // Tolerances: a few ulp of t = 0.25 and of the 1e-2 m coordinates.
-  CHECK(w.t == doctest::Approx(0.25 + 5e-6).epsilon(1e-13));
-  CHECK(w.x.x == doctest::Approx(0.01 - r).epsilon(1e-12));
-  CHECK(w.x.y == doctest::Approx(0.005 + 20.0 * 5e-6).epsilon(1e-12));
+  CHECK(w.t == doctest::Approx(0.25 + 5e-6).epsilon(1e-13).scale(0));
+  CHECK(w.x.x == doctest::Approx(0.01 - r).epsilon(1e-12).scale(0));
+  CHECK(w.x.y == doctest::Approx(0.005 + 20.0 * 5e-6).epsilon(1e-12).scale(0));
   CHECK(w.v_n == 100.0);
   CHECK(w.v_t == 20.0);
   CHECK(w.angle == std::atan2(100.0, 20.0));
-  CHECK(w.mass == doctest::Approx(2650.0 * std::numbers::pi / 6.0 * 1e-9).epsilon(1e-15));
+  CHECK(w.mass == doctest::Approx(2650.0 * std::numbers::pi / 6.0 * 1e-9).epsilon(1e-15).scale(0));
   CHECK(rec.pair_impacts().empty());
 
   // Many fast particles, parallel sweep (n >= 4096): every bounce recorded, same sequence on 1

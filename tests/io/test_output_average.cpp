@@ -72,8 +72,8 @@ TEST_CASE("output, average: the means are in the snapshots from the window's sta
     }
     if (begun) {
       const hid_t g = H5Gopen2(f, "/fluid", H5P_DEFAULT);
-      CHECK(attribute<double>(g, "average_start", H5T_NATIVE_DOUBLE) == doctest::Approx(6 * p.run.dt));
-      CHECK(attribute<double>(g, "average_end", H5T_NATIVE_DOUBLE) == doctest::Approx((k == 3 ? 9 : 12) * p.run.dt));
+      CHECK(attribute<double>(g, "average_start", H5T_NATIVE_DOUBLE) == doctest::Approx(6 * p.run.dt).scale(0));
+      CHECK(attribute<double>(g, "average_end", H5T_NATIVE_DOUBLE) == doctest::Approx((k == 3 ? 9 : 12) * p.run.dt).scale(0));
       // A 2D mean velocity has w = 0; alpha_f without particles is 1.
       const auto u = read<double>(f, "/fluid/velocity_mean", H5T_NATIVE_DOUBLE, 3 * n);
       const auto a = read<double>(f, "/fluid/alpha_f_mean", H5T_NATIVE_DOUBLE, n);
@@ -91,8 +91,8 @@ TEST_CASE("output, average: the means are in the snapshots from the window's sta
   CHECK(has(xmf, "snapshot_000004.h5:/fluid/mu_t_mean"));
   REQUIRE(sum.fluid);
   REQUIRE(sum.fluid->average_window);
-  CHECK((*sum.fluid->average_window)[0] == doctest::Approx(6 * p.run.dt));
-  CHECK((*sum.fluid->average_window)[1] == doctest::Approx(12 * p.run.dt));
+  CHECK((*sum.fluid->average_window)[0] == doctest::Approx(6 * p.run.dt).scale(0));
+  CHECK((*sum.fluid->average_window)[1] == doctest::Approx(12 * p.run.dt).scale(0));
   const std::string json = slurp(*opt.output_dir / "summary.json");
   CHECK(has(json, "\"average\": {\"start\": "));
   CHECK(has(json, "\"mean_reattachment_length\": "));

@@ -13,7 +13,7 @@ using sluice::collision::wall_contact_time;
 
 TEST_CASE("contact time: head-on pair meets when the gap closes") {
   // Centres 1 m apart on x, radii sum 0.2, closing at 2 m/s: gap 0.8 closes in 0.4 s.
-  CHECK(pair_contact_time({1.0, 0, 0}, {-2.0, 0, 0}, 0.2) == doctest::Approx(0.4).epsilon(1e-15));
+  CHECK(pair_contact_time({1.0, 0, 0}, {-2.0, 0, 0}, 0.2) == doctest::Approx(0.4).epsilon(1e-15).scale(0));
 }
 
 TEST_CASE("contact time: oblique analytic case") {
@@ -58,7 +58,7 @@ TEST_CASE("contact time: tiny relative speeds keep full relative accuracy") {
 }
 
 TEST_CASE("contact time: plane wall") {
-  CHECK(wall_contact_time(0.5, -2.0) == doctest::Approx(0.25));
+  CHECK(wall_contact_time(0.5, -2.0) == doctest::Approx(0.25).scale(0));
   CHECK(wall_contact_time(0.5, 2.0) == no_contact);
   CHECK(wall_contact_time(0.5, 0.0) == no_contact);
   CHECK(wall_contact_time(-1e-16, -1.0) == 0.0);

@@ -168,7 +168,7 @@ TEST_CASE_TEMPLATE("drag contract: continuous in slip", L, drag::DiFelice, drag:
         // The one documented discontinuity: C_d jumps from 24/1000 (1 + 0.15 1000^0.687) = 0.43829
         // to 0.44, i.e. by +0.391 % (value from a 30-digit evaluation).
         ++jumps;
-        CHECK(std::log(b / b_prev) == doctest::Approx(std::log(0.44 / 0.43828814002)).epsilon(0.3));
+        CHECK(std::log(b / b_prev) == doctest::Approx(std::log(0.44 / 0.43828814002)).epsilon(0.3).scale(0));
       } else {
         worst = std::max(worst, step);
       }

@@ -30,7 +30,7 @@ TEST_CASE("kick: SIMD body and scalar tail give the same update as a scalar loop
     for (int k = 0; k < 3; ++k) {
       const double expect = integrate::exponential_update(v[k], fluid.u_f[k], kp.accel[k], beta / m, h);
       // SIMD transcendental functions (xsimd pow/exp/log10) differ from libm by a few ulp.
-      CHECK(s.u[k][i] == doctest::Approx(expect).epsilon(1e-13));
+      CHECK(s.u[k][i] == doctest::Approx(expect).epsilon(1e-13).scale(0));
     }
   }
 }

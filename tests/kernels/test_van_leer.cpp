@@ -24,7 +24,7 @@ FaceStencil<double> uniform(double phi_uu, double phi_u, double phi_d) {
 TEST_CASE("van leer: limiter values psi(r) = (r + |r|) / (1 + |r|)") {
   CHECK(van_leer_limiter(-2.0) == 0.0);   // extremum: upwind
   CHECK(van_leer_limiter(0.0) == 0.0);
-  CHECK(van_leer_limiter(0.5) == doctest::Approx(2.0 / 3.0).epsilon(1e-15));
+  CHECK(van_leer_limiter(0.5) == doctest::Approx(2.0 / 3.0).epsilon(1e-15).scale(0));
   CHECK(van_leer_limiter(1.0) == 1.0);    // smooth profile: linear interpolation
   CHECK(van_leer_limiter(3.0) == doctest::Approx(1.5).epsilon(1e-15));
   CHECK(van_leer_limiter(1e12) < 2.0);
@@ -37,7 +37,7 @@ TEST_CASE("van leer: the limiter lies in Sweby's TVD region and is symmetric") {
     CHECK(psi >= 0.0);
     CHECK(psi <= std::min(2.0 * r, 2.0));
     // psi(r)/r = psi(1/r): a rising and a falling front are limited alike.
-    CHECK(psi / r == doctest::Approx(van_leer_limiter(1.0 / r)).epsilon(1e-14));
+    CHECK(psi / r == doctest::Approx(van_leer_limiter(1.0 / r)).epsilon(1e-14).scale(0));
   }
 }
 
@@ -70,7 +70,7 @@ TEST_CASE("van leer: mirror and shift symmetry of the face value") {
 TEST_CASE("van leer: a stretched grid keeps the linear profile and clips at the downwind value") {
   // Spacings 0.5 (far upwind to upwind) and 1 (upwind to downwind), face 0.25 after the upwind node.
   const FaceStencil<double> lin{0.0, 0.5, 1.5, -0.75, -0.25, 0.75, true};   // phi = s + 0.75
-  CHECK(VanLeer::face_value(lin) == doctest::Approx(0.75).epsilon(1e-15));
+  CHECK(VanLeer::face_value(lin) == doctest::Approx(0.75).epsilon(1e-15).scale(0));
   // lambda = 0.9 (the face near the downwind node) and a steep upwind gradient: r = 100,
   // lambda psi = 0.9 * 200/101 > 1, clipped to the downwind value.
   const FaceStencil<double> steep{0.0, 1.0, 1.1, -1.0, -0.9, 0.1, true};

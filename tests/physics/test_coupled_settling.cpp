@@ -108,7 +108,7 @@ TEST_CASE("coupling: a sphere settling in a closed column reaches the terminal s
     // which changes on the viscous time of a cell (dx^2/nu = 1 s), so du_p/dt is small but not
     // zero, and the buoyancy is the solved (not exactly hydrostatic) pressure gradient. Measured
     // 0.2 % (semi-implicit) and 0.5 % (explicit); 1 % bounds that.
-    CHECK(-r.slip == doctest::Approx(r.v_terminal).epsilon(0.01));
+    CHECK(-r.slip == doctest::Approx(r.v_terminal).epsilon(0.01).scale(0));
     // The fluid is dragged along: two-way coupling is on.
     CHECK(r.u_f < -1e-4);
     // Momentum exchanged, fluid side + particle side, relative to the exchange of a step: a sum of

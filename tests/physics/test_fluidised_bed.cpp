@@ -247,12 +247,12 @@ void check_homogeneous(const Row& r) {
   // them to first order, the second order is ~ chi^2 (delta / eps)^2 ~ 1e-5, and the flow they
   // drive moves the mean slip by the same order. Measured 3e-6 to 2.3e-5; 1e-3 leaves a margin
   // for other compilers and linear-solver paths.
-  CHECK(b.u_sim == doctest::Approx(r.u_df).epsilon(1e-3));
+  CHECK(b.u_sim == doctest::Approx(r.u_df).epsilon(1e-3).scale(0));
   // Stationary: the second segment (0.05 s more) changed U by less than 1e-4 (measured <= 2e-6).
   CHECK(std::abs(b.u_sim - b.u_sim_first) < 1e-4 * r.u_df);
   // The particles see the slip the phase averages give: the interpolation of a nearly uniform
   // field is exact up to the fluctuations of (ii) (measured 3e-5).
-  CHECK(b.eps * b.slip_at_p == doctest::Approx(b.u_sim).epsilon(1e-3));
+  CHECK(b.eps * b.slip_at_p == doctest::Approx(b.u_sim).epsilon(1e-3).scale(0));
   // The drive holds the frame: the mixture's momentum stays at its initial zero, to 1e-6 of the
   // particle phase's momentum (measured <= 3e-7: solver tolerances and the O(dt delta) mismatch of
   // the pressure-gradient force, which the coupler does not deposit, over 150 steps).
@@ -285,7 +285,7 @@ TEST_CASE("fluidised bed: the analytic Di Felice and Richardson-Zaki expansion l
   MESSAGE("U_t " << ut << " Re_t " << re_t << " Rowe n " << n);
   // The lone grain: the kernel's drag at U_t is its buoyant weight (the bisection's own residual).
   CHECK(drag::DiFelice{}.beta(ut, 1.0, mat.rho_f, mat.mu_f, mat.d) * ut ==
-        doctest::Approx((mat.rho_p - mat.rho_f) * mat.volume() * mat.g).epsilon(1e-12));
+        doctest::Approx((mat.rho_p - mat.rho_f) * mat.volume() * mat.g).epsilon(1e-12).scale(0));
   // Rowe's formula at its two ends: 4.7 (viscous) and 0.41/0.175 = 2.34 (inertial).
   CHECK(fz::rowe_exponent(1e-12) == doctest::Approx(4.7).epsilon(1e-6));
   CHECK(fz::rowe_exponent(1e12) == doctest::Approx(0.41 / 0.175).epsilon(1e-3));
@@ -333,7 +333,7 @@ TEST_CASE("fluidised bed: the clear-fluid buoyancy convention shifts Di Felice's
   spec.eps = 0.6;
   spec.buoyancy = fz::Buoyancy::fluid;
   const Row r = measure(spec);
-  CHECK(r.bed.u_sim == doctest::Approx(r.u_df).epsilon(1e-3));
+  CHECK(r.bed.u_sim == doctest::Approx(r.u_df).epsilon(1e-3).scale(0));
   CHECK(r.bed.alpha_max - r.bed.alpha_min < 3.0 * r.bed.spread_start);
   const fz::Material mat;
   for (double eps : {0.45, 0.5, 0.6, 0.7, 0.8, 0.9}) {

@@ -176,14 +176,14 @@ void check_settling(double accel, double v_t) {
       int checked = 0;
       for (std::size_t k = 5; k + 1 < r.rest_dev.size(); ++k) {
         if (std::abs(r.rest_dev[k]) < 1e-9 * v_t) break;
-        CHECK(r.rest_dev[k + 1] / r.rest_dev[k] == doctest::Approx(-s_rate).epsilon(0.05 / s_rate));
+        CHECK(std::abs(r.rest_dev[k + 1] / r.rest_dev[k] + s_rate) <= 0.05);  // absolute: within 0.05 of -s
         ++checked;
       }
       CHECK(checked >= 10);
       // The first step lands on the Stokes-regime value |a| m/beta(0): the stated worst overshoot.
       const double m = rho_p * std::numbers::pi * d_p * d_p * d_p / 6.0;
       const double cap = accel * m / drag::DiFelice{}.beta(0.0, 1.0, rho_f, mu_f, d_p);
-      CHECK(r.rest_dev[0] == doctest::Approx(v_t - cap).epsilon(1e-6));
+      CHECK(r.rest_dev[0] == doctest::Approx(v_t - cap).epsilon(1e-6).scale(0));
     }
   }
   // The store's fluid-at-particle arrays (u_f = 0, alpha_f = 1) give bitwise the same result as

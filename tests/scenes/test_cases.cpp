@@ -62,7 +62,7 @@ TEST_CASE("cases: every case passes check and runs a shortened version") {
       CHECK(sum.steps <= 5);
     } else {
       CHECK(sum.steps == 5);
-      CHECK(sum.t_end == doctest::Approx(p.run.t_end).epsilon(1e-12));
+      CHECK(sum.t_end == doctest::Approx(p.run.t_end).epsilon(1e-12).scale(0));
       // Snapshots at t = 0, 2 dt, 4 dt and the final 5 dt.
       CHECK(sum.snapshots == 4);
       CHECK(fs::exists(dir.path() / "out" / "snapshot_000003.h5"));

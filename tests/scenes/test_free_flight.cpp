@@ -45,7 +45,7 @@ TEST_CASE("free flight: a particle at 100 m/s head-on into a wall bounces back a
   CHECK(s.u[0][0] == doctest::Approx(-50.0).epsilon(1e-14));
   // Contact after 5e-6 s at x = hi - r; then 5e-6 s back at 50 m/s: 0.25 mm.
   // Tolerance: a few ulp of the 1e-2 m coordinates.
-  CHECK(s.x[0][0] == doctest::Approx(0.01 - r - 50.0 * 5e-6).epsilon(1e-12));
+  CHECK(s.x[0][0] == doctest::Approx(0.01 - r - 50.0 * 5e-6).epsilon(1e-12).scale(0));
   CHECK(s.u[1][0] == 0.0);
   check_inside(s, d);
 }
@@ -81,8 +81,8 @@ TEST_CASE("free flight: periodic axes wrap, even over many box lengths") {
   s.push_back(0, {0.002, 0.005, 0.009}, {1.234, 0.0, -0.75}, 1e-3);
   free_flight(s, d, 1.0);  // 123.4 box lengths in x, 75 in z
   // Tolerance: the wrap subtracts ~100 box lengths, losing ~2 digits of the 1e-16 relative ulp.
-  CHECK(s.x[0][0] == doctest::Approx(std::fmod(0.002 + 1.234, 0.01)).epsilon(1e-9));
-  CHECK(s.x[2][0] == doctest::Approx(0.009 - 0.75 + 75 * 0.01).epsilon(1e-9));
+  CHECK(s.x[0][0] == doctest::Approx(std::fmod(0.002 + 1.234, 0.01)).epsilon(1e-9).scale(0));
+  CHECK(s.x[2][0] == doctest::Approx(0.009 - 0.75 + 75 * 0.01).epsilon(1e-9).scale(0));
   check_inside(s, d);
 }
 
@@ -92,7 +92,7 @@ TEST_CASE("free flight: wall friction spins a sliding sphere (rotation stored on
   const double r = 5e-4;
   s.push_back(0, {0.005, r + 1e-4, 0.005}, {1.0, -1.0, 0.0}, 2 * r);
   CHECK(free_flight(s, d, 1e-3).wall_collisions == 1);
-  CHECK(s.u[1][0] == doctest::Approx(0.8));
+  CHECK(s.u[1][0] == doctest::Approx(0.8).scale(0));
   // Tangential slip is reduced and the sphere spins about -z (rolling to +x on the floor).
   CHECK(s.u[0][0] < 1.0);
   CHECK(s.omega[2][0] < 0.0);

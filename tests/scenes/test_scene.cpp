@@ -112,5 +112,5 @@ TEST_CASE("scene: a run without an output folder writes nothing and counts its s
   CHECK(sum.steps == 10);
   CHECK(sum.snapshots == 0);
   // Free fall in vacuum from rest (unless a wall is hit): y drops by g t^2 / 2 exactly for KDK.
-  if (x0.y - 0.5 * 9.81 * 1e-4 > 5e-4) CHECK(s.particles.x[1][0] == doctest::Approx(x0.y - 0.5 * 9.81 * 1e-4).epsilon(1e-12));
+  if (x0.y - 0.5 * 9.81 * 1e-4 > 5e-4) CHECK(s.particles.x[1][0] == doctest::Approx(x0.y - 0.5 * 9.81 * 1e-4).epsilon(1e-12).scale(0));
 }

@@ -26,12 +26,14 @@ TEST_CASE("single sphere settling: terminal velocity of the Di Felice force bala
     (drag::DiFelice{}.beta(v, 1.0, rho_f, mu, d) * v < weight ? lo : hi) = v;
   }
   const double v_t = 0.5 * (lo + hi);
-  CHECK(v_t == doctest::Approx(0.053).epsilon(0.05));  // README's "about 5.3 cm/s"
+  // Independent value (Dallavalle C_d0 = (0.63 + 4.8/sqrt(Re))^2 force balance, mu = 1e-3 Pa s, evaluated
+  // outside the kernel): 0.05674 m/s, Re_p 22.7. The case README's "about 5.3 cm/s, Re_p about 21" is 7 % low.
+  CHECK(v_t == doctest::Approx(0.05674).epsilon(1e-4).scale(0));  // 1e-4: the literal's 4-digit rounding (<= 9e-5)
   const RunSummary sum = run_scene(s, RunOptions{});
   CHECK(sum.steps == 300);
   // After 0.3 s (many response times) the approach to v_t is complete to far below 1e-6; the
   // exponential update frozen at each half step converges to the exact fixed point beta(v) v = W.
-  CHECK(-s.particles.u[1][0] == doctest::Approx(v_t).epsilon(1e-6));
+  CHECK(-s.particles.u[1][0] == doctest::Approx(v_t).epsilon(1e-6).scale(0));
   CHECK(s.particles.u[0][0] == 0.0);
   CHECK(s.particles.x[1][0] > 0.0);  // still falling, never reached the floor
 }

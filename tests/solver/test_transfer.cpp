@@ -198,7 +198,7 @@ TEST_CASE("transfer: weights sum to 1") {
     const auto d0 = dense(t, 0);
     CHECK(d0.count(m.grid.index(0, 5, 0)) == 1);
     CHECK(d0.count(m.grid.index(15, 5, 0)) == 1);
-    CHECK(d0.at(m.grid.index(0, 5, 0)) == doctest::Approx(d0.at(m.grid.index(15, 5, 0))).epsilon(1e-12));
+    CHECK(d0.at(m.grid.index(0, 5, 0)) == doctest::Approx(d0.at(m.grid.index(15, 5, 0))).epsilon(1e-12).scale(0));
   }
   SUBCASE("kernel wider than the axis (images repeat)") {
     FluidParams p = testing::box(2, {3, 4, 1}, {0.3, 0.4, 1.0});

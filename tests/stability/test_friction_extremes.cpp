@@ -38,16 +38,16 @@ TEST_CASE("stability: an oblique wall impact with mu_w = 0, 0.01 and 10: slide, 
     const double wz = s.particles.fields().omega ? s.particles.omega[2][0] : 0.0;
     MESSAGE("mu_w " << mu << ": u = (" << ux << ", " << uy << "), omega_z " << wz << " rad/s, contact slip "
                     << ux + r * wz << " m/s");
-    CHECK(uy == doctest::Approx(0.5).epsilon(1e-15));
+    CHECK(uy == doctest::Approx(0.5).epsilon(1e-15).scale(0));
     // Closed forms above; 1e-14 relative is a few roundings.
     if (mu == 0.0) {
       CHECK(!s.particles.fields().omega);
       CHECK(ux == 1.0);
     } else if (mu == 0.01) {
-      CHECK(ux == doctest::Approx(0.985).epsilon(1e-14));
+      CHECK(ux == doctest::Approx(0.985).epsilon(1e-14).scale(0));
       CHECK(wz == doctest::Approx(-2.5 / r * 0.01 * 1.5).epsilon(1e-14));
     } else {
-      CHECK(ux == doctest::Approx(5.0 / 7.0).epsilon(1e-14));
+      CHECK(ux == doctest::Approx(5.0 / 7.0).epsilon(1e-14).scale(0));
       CHECK(wz == doctest::Approx(-(5.0 / 7.0) / r).epsilon(1e-14));
       // Sticking: no slip at the contact point (ux + R omega_z, see the sign of n x t).
       CHECK(std::abs(ux + r * wz) < 1e-14);
