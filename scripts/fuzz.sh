@@ -9,23 +9,11 @@
 # then merges them into fuzz/corpus/ (minimised with -merge=1: only inputs that add coverage).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# FUZZ_SEED: libFuzzer's random seed (0, the default, draws one; the test run fixes it, so that
-# it explores the same inputs on every machine and a finding is reproducible).
+# FUZZ_SEED: libFuzzer's random seed (0, the default, draws one). The test run fixes it: every
+# machine then follows the same sequence of inputs, a faster one further within the time limit.
 seconds="${1:-60}"
 keep="${2:-}"
-bash scripts/deps.sh
-pkgs=(clang libclang-rt-14-dev)
-missing=()
-for p in "${pkgs[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "sluice: installing ${missing[*]}"
-  sudo_cmd=""
-  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
-  $sudo_cmd apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash scripts/deps.sh clang libclang-rt-14-dev
 cmake -S fuzz -B build/fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug > /dev/null
 cmake --build build/fuzz -j "$(nproc)" > /dev/null
 
