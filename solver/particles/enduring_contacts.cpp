@@ -114,7 +114,6 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
     c.acc = p;
   }
 
-  const double tol = tol_v;
   int sweeps = 0;
   while (!contacts_.empty() && sweeps < params_.contact_iterations) {
     double change = 0.0;
@@ -124,7 +123,7 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
                                                           c.target, c.acc));
     }
     ++sweeps;
-    if (change <= tol) break;
+    if (change <= tol_v) break;
   }
   if (!rot_)  // a store without omega: the spins are not state (and stay zero)
     for (std::uint32_t i = 0; i < n; ++i) spin_[i].w = Vec3d{};
