@@ -1553,21 +1553,23 @@ std::string stem_name(std::string_view file_name) {
 /// Checks, before toml++ parses `text`, what toml++ 3.3 (Debian 12) does not handle safely, and
 /// returns the first problem, located: a control character (U+0000..U+001F but tab, LF and CR, or
 /// U+007F: allowed nowhere in TOML; a binary or UTF-16 file then gets one plain message), and a
-/// non-ASCII character outside strings and comments, or first on the line after a line-ending
-/// backslash in a multi-line basic string. toml++ tests such a character for Unicode whitespace,
-/// and its table of whitespace reaches __builtin_unreachable for most code points (undefined
-/// behaviour; toml++ issues #190 and #295). Outside strings and comments TOML is ASCII anyway.
+/// non-ASCII character anywhere but in a comment. toml++ tests such characters for Unicode
+/// whitespace on many paths (its error paths too, with a lexer state this scan cannot mirror), and
+/// its whitespace table reaches __builtin_unreachable for most code points (undefined behaviour;
+/// toml++ issues #190 and #295; the fuzzer found three such paths). So sluice case files are ASCII
+/// outside comments, and the non-ASCII bytes of comments are blanked (`clean`, same length and
+/// lines) before toml++ sees the text: whatever toml++ takes them for, it reads spaces.
 /// A small lexer: it tracks only comments and the four kinds of string.
 /// A quote opens a string only where TOML allows one (after whitespace, `=`, `[`, `,`, `{`, `.`
 /// or at a line start): toml++ reads a value such as `0"...` on through the quote.
-std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view file_name) {
+std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view file_name, std::string& clean) {
+  clean.assign(text);
   enum class In { code, comment, basic, literal, ml_basic, ml_literal } in = In::code;
   std::uint32_t line = 1, column = 1;
   const auto fail = [&](std::string msg) {
     return CaseDiagnostic{std::string(file_name), line, column, "", "TOML syntax error: " + std::move(msg)};
   };
   const auto at = [&](std::size_t i, std::string_view s) { return text.substr(i, s.size()) == s; };
-  bool after_line_end_backslash = false;   // in a multi-line basic string, skipping to the next text
   char prev = '\n', prev2 = '\n';           // the previous two characters in code
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto ch = static_cast<unsigned char>(text[i]);
@@ -1575,13 +1577,14 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
       return fail(fmt::format("control character U+{:04X} is not allowed in a TOML file (is it a binary or "
                               "UTF-16 file?)",
                               static_cast<unsigned>(ch)));
-    if (ch >= 0x80 && (in == In::code || after_line_end_backslash)) {
+    if (ch >= 0x80 && in == In::comment) {
+      clean[i] = ' ';
+    } else if (ch >= 0x80) {
       std::size_t n = 1;   // the whole UTF-8 sequence, for the message
       while (i + n < text.size() && n < 4 && (static_cast<unsigned char>(text[i + n]) & 0xc0) == 0x80) ++n;
       return fail(fmt::format("unexpected non-ASCII character '{}'{}", text.substr(i, n),
                               in == In::code ? " (outside strings and comments, TOML allows only ASCII)"
-                                             : " first on the line after a line-ending backslash (sluice's TOML "
-                                               "reader cannot skip to it: put it on the line before)"));
+                                             : " in a string (sluice case files are ASCII outside comments)"));
     }
     // Every TOML escape is ASCII (\b \t \n \f \r \" \\ \uXXXX \UXXXXXXXX, or a line end). After a
     // backslash and spaces toml++ looks for the line end and tests what it meets for whitespace.
@@ -1593,8 +1596,6 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
         return fail("a backslash in a string followed by a non-ASCII character, which is no escape");
       }
     }
-    if (after_line_end_backslash && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r')
-      after_line_end_backslash = false;
     switch (in) {
       case In::code: {
         // `.` only between keys: after a digit it is a number's point (`5.'x'`).
@@ -1623,8 +1624,7 @@ std::optional<CaseDiagnostic> prescan(std::string_view text, std::string_view fi
         if (ch == '\\') {
           std::size_t j = i + 1;
           while (j < text.size() && (text[j] == ' ' || text[j] == '\t' || text[j] == '\r')) ++j;
-          if (j < text.size() && text[j] == '\n') after_line_end_backslash = true;
-          else if (i + 1 < text.size()) ++i, ++column;   // an escape: skip its character
+          if (!(j < text.size() && text[j] == '\n') && i + 1 < text.size()) ++i, ++column;   // an escape: skip its character
         } else if (at(i, "\"\"\"")) {
           in = In::code, prev = '"';
           i += 2, column += 2;
@@ -1667,7 +1667,9 @@ std::string explain(std::string_view description, std::string_view text, Loc at)
 }  // namespace
 
 CaseParams read_case_string(std::string_view toml_text, std::string_view file_name) {
-  if (auto bad = prescan(toml_text, file_name)) throw CaseFileError({std::move(*bad)});
+  std::string clean;
+  if (auto bad = prescan(toml_text, file_name, clean)) throw CaseFileError({std::move(*bad)});
+  toml_text = clean;
   Diags d{std::string(file_name)};
   CaseParams c;
   toml::table root;
