@@ -39,11 +39,14 @@ struct ContactSide {
 
 /// One update of the contact (see the file head); returns the largest velocity change it made at
 /// the contact [m/s] (the iteration's convergence measure). mu = 0: frictionless (w untouched).
+/// omega in (0, 2): over-relaxation of both corrections before their projections (projected SOR;
+/// 1: plain Gauss-Seidel).
 inline double contact_update(const Vec3d& n, Vec3d& u1, Vec3d& w1, Vec3d& u2, Vec3d& w2, const ContactSide& a,
-                             const ContactSide& b, double mu, double target, ContactImpulse& acc) noexcept {
+                             const ContactSide& b, double mu, double target, ContactImpulse& acc,
+                             double omega = 1.0) noexcept {
   const double kn = a.inv_m + b.inv_m;
   const double s = dot(n, u2 - u1);
-  const double ln = std::max(0.0, acc.n + (target - s) / kn);
+  const double ln = std::max(0.0, acc.n + omega * (target - s) / kn);
   const double dn = ln - acc.n;
   acc.n = ln;
   u1 -= (dn * a.inv_m) * n;
@@ -53,7 +56,7 @@ inline double contact_update(const Vec3d& n, Vec3d& u1, Vec3d& w1, Vec3d& u2, Ve
     const Vec3d g = u2 - u1 - cross(a.r * w1 + b.r * w2, n);
     const Vec3d gt = g - dot(n, g) * n;
     const double kt = kn + a.r * a.r * a.inv_i + b.r * b.r * b.inv_i;
-    Vec3d lt = acc.t - gt * (1.0 / kt);
+    Vec3d lt = acc.t - gt * (omega / kt);
     const double lim = mu * ln, mag = norm(lt);
     if (mag > lim) lt = lt * (lim / mag);   // sliding: on the friction cone
     const Vec3d dt = lt - acc.t;

@@ -29,6 +29,10 @@ namespace sluice {
 
 namespace {
 
+/// Over-relaxation of the sweeps after the first (perf/README.md, "Beds that rest": 1.5 halved the
+/// sweeps of a settling bed against 1 and 1.8).
+constexpr double kOverRelax = 1.5;
+
 /// The side of a contact: a solid sphere of radius r and mass m (I = 2/5 m r^2).
 collision::ContactSide sphere_side(double m, double r) noexcept {
   return {1.0 / m, 2.5 / (m * r * r), r};
@@ -116,11 +120,14 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
 
   int sweeps = 0;
   while (!contacts_.empty() && sweeps < params_.contact_iterations) {
+    // The first sweep plain (a lone contact is then solved exactly), the later ones over-relaxed:
+    // projected SOR contracts faster than Gauss-Seidel through a deep network.
+    const double omega = sweeps == 0 ? 1.0 : kOverRelax;
     double change = 0.0;
     for (Contact& c : contacts_) {
       const auto [u2, w2] = other(c);
       change = std::max(change, collision::contact_update(c.n, body_[c.i].u, spin_[c.i].w, *u2, *w2, c.a, c.b, c.mu,
-                                                          c.target, c.acc));
+                                                          c.target, c.acc, omega));
     }
     ++sweeps;
     if (change <= tol_v) break;
