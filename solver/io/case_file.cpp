@@ -98,6 +98,18 @@ std::string type_name(const toml::node& n) {
   }
 }
 
+/// What a value that should be an array of 3 elements of one kind (is_kind) is instead, for the
+/// error message: its type, its length, or its first component of another kind.
+template <class IsKind>
+std::string three_got(const toml::node& n, IsKind is_kind) {
+  const toml::array* a = n.as_array();
+  if (!a) return type_name(n);
+  if (a->size() != 3) return fmt::format("an array of {} element{}", a->size(), a->size() == 1 ? "" : "s");
+  for (std::size_t k = 0; k < 3; ++k)
+    if (!is_kind((*a)[k])) return fmt::format("{} as component {}", type_name((*a)[k]), "xyz"[k]);
+  return type_name(n);
+}
+
 std::string show(const toml::node& n) {
   std::ostringstream os;
   n.visit([&](const auto& v) {
@@ -255,14 +267,7 @@ class Table {
     const toml::array* a = n.as_array();
     if (!a || a->size() != 3 ||
         !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); })) {
-      std::string got = type_name(n);
-      if (a && a->size() != 3) got = fmt::format("an array of {} element{}", a->size(), a->size() == 1 ? "" : "s");
-      else if (a)
-        for (std::size_t k = 0; k < 3; ++k)
-          if (!(*a)[k].is_number()) {
-            got = fmt::format("{} as component {}", type_name((*a)[k]), "xyz"[k]);
-            break;
-          }
+      const std::string got = three_got(n, [](const toml::node& e) { return e.is_number(); });
       error(key, &n, fmt::format("expected an array of 3 numbers [x, y, z], got {}", got));
       return std::nullopt;
     }
@@ -286,14 +291,7 @@ class Table {
     const toml::array* a = n->as_array();
     if (!a || a->size() != 3 ||
         !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_boolean(); })) {
-      std::string got = type_name(*n);
-      if (a && a->size() != 3) got = fmt::format("an array of {} element{}", a->size(), a->size() == 1 ? "" : "s");
-      else if (a)
-        for (std::size_t k = 0; k < 3; ++k)
-          if (!(*a)[k].is_boolean()) {
-            got = fmt::format("{} as component {}", type_name((*a)[k]), "xyz"[k]);
-            break;
-          }
+      const std::string got = three_got(*n, [](const toml::node& e) { return e.is_boolean(); });
       error(key, n, fmt::format("expected an array of 3 booleans [x, y, z], got {}", got));
       return std::nullopt;
     }

@@ -132,8 +132,6 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
     ++sweeps;
     if (change <= tol_v) break;
   }
-  if (!rot_)  // a store without omega: the spins are not state (and stay zero)
-    for (std::uint32_t i = 0; i < n; ++i) spin_[i].w = Vec3d{};
 
   // A pair rests if it does not touch before t + dt: CollisionEngine::pair_time's expression for
   // two particles at the common time t (so the events would find the same).
