@@ -14,8 +14,13 @@
 // bed's weight, and the fastest grain at the window's end. A variant whose window takes longer
 // than --budget s of wall time stops there (the pure event engine on a large bed).
 //
+// --layout rain: instead, N spheres of 1 mm rained from a disordered sparse lattice (8 x 8 per
+// layer, pitch 1.6 mm, from 2 mm up; tests/support/granular_beds.hpp) into a box periodic in x and
+// z, which makes a random packing; its solid fraction is printed at the end.
+//
 // Usage: bench_bed_settling [--n 400,4000] [--t-end 0.6] [--window 0.1] [--speeds 0,0.05]
 //                           [--iterations 1000] [--tolerance 1e-3] [--budget 60] [--threads 1]
+//                           [--layout lattice|rain]
 #include <omp.h>
 
 #include <chrono>
@@ -30,6 +35,7 @@
 #include "solver/particles/collision_engine.hpp"
 #include "solver/particles/domain.hpp"
 #include "solver/particles/particle_store.hpp"
+#include "tests/support/granular_beds.hpp"
 
 namespace {
 
@@ -42,10 +48,24 @@ struct Bed {
   Domain dom;
   ParticleStore store{FieldSet{true, false}};
   double weight = 0.0;
+  double area = 0.0;   // floor area of a rain [m^2] (0: the lattice layout)
 };
 
-Bed make_bed(int n) {
+Bed make_bed(int n, bool rain) {
   Bed b;
+  if (rain) {
+    // A disordered rain (tests/support/granular_beds.hpp) of 1 mm spheres, 8 x 8 per layer, into
+    // a box periodic in x and z: a random packing, about 10 diameters deep per 2000 grains.
+    const double w = 8 * 1.6e-3;
+    b.dom.lo = {0.0, 0.0, 0.0};
+    b.dom.hi = {w, 0.002 + (n / 64 + 1) * 1.6e-3 + 0.002, w};
+    b.dom.axis = {AxisKind::periodic, AxisKind::walls, AxisKind::periodic};
+    b.dom.wall = {0.5, 0.4};
+    test::add_rain(b.store, n, 1e-3, 8, 8, 0.002, 7);
+    b.weight = n * kRho * std::numbers::pi / 6.0 * 1e-9 * kG;
+    b.area = w * w;
+    return b;
+  }
   const int side = static_cast<int>(std::ceil(std::sqrt(n / 7.0)));
   const double pitch = 1.15e-3, w = side * pitch;
   b.dom.lo = {0.0, 0.0, 0.0};
@@ -71,6 +91,7 @@ int main(int argc, char** argv) {
   std::vector<double> speeds{0.0, 0.05};
   double t_end = 0.6, window = 0.1, tolerance = 1e-3, budget = 60.0;
   int iterations = 1000, threads = 1;
+  bool rain = false;
   for (int a = 1; a < argc; ++a) {
     const std::string k = argv[a];
     auto value = [&]() -> std::string {
@@ -92,10 +113,18 @@ int main(int argc, char** argv) {
     else if (k == "--tolerance") tolerance = std::atof(value().c_str());
     else if (k == "--budget") budget = std::atof(value().c_str());
     else if (k == "--threads") threads = std::atoi(value().c_str());
+    else if (k == "--layout") {
+      const std::string v = value();
+      if (v != "lattice" && v != "rain") {
+        std::fprintf(stderr, "--layout: 'lattice' or 'rain', got '%s'\n", v.c_str());
+        return 2;
+      }
+      rain = v == "rain";
+    }
     else {
       std::fprintf(stderr,
                    "unknown option '%s' (valid: --n, --speeds, --t-end, --window, --iterations, --tolerance, --budget, "
-                   "--threads)\n",
+                   "--threads, --layout)\n",
                    k.c_str());
       return 2;
     }
@@ -109,7 +138,7 @@ int main(int argc, char** argv) {
               "F/W", "v_max m/s");
   for (const int n : ns)
     for (const double vc : speeds) {
-      Bed b = make_bed(n);
+      Bed b = make_bed(n, rain);
       CollisionParams cp{{0.5, 0.4}};
       cp.rho_p = kRho;
       cp.tc = 1e-5;
@@ -163,6 +192,13 @@ int main(int argc, char** argv) {
                     static_cast<double>(slow) / per_window, static_cast<double>(contacts) / per_window,
                     static_cast<double>(sweeps) / per_window, floor / (per_window * kDt) / b.weight, vmax);
         std::fflush(stdout);
+      }
+      if (b.area > 0.0) {
+        // The bulk of a rain's bed: three diameters clear of the floor and of the surface.
+        double ymax = 0.0;
+        for (std::size_t i = 0; i < b.store.size(); ++i) ymax = std::max(ymax, b.store.position(i).y);
+        std::printf("%7d %6.3f solid fraction %.4f in 3 d < y < %.1f d\n", n, vc,
+                    test::slab_solid_fraction(b.store, 3e-3, ymax - 3e-3, b.area), ymax / 1e-3 - 3.0);
       }
     }
   return 0;

@@ -221,7 +221,8 @@ struct EngineProfile {
               global_restarts = 0, edges = 0, hot = 0, hot_edges = 0,
               hot_violators = 0,  // violators of local restarts that were or became hot
               wrap_syncs = 0,     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
-              wakes = 0;          // local restarts because a particle with resting contacts had an event
+              wakes = 0,          // local restarts because a particle with resting contacts had an event
+              contact_lists = 0;  // rebuilds of the enduring contacts' candidate list
   double contacts = 0;            // time of the enduring-contact solve [s]
 };
 
@@ -489,6 +490,7 @@ class CollisionEngine {
   // resting pairs as edges, and they stay edges while awake_ == dstamp_, i.e. for the drift).
   struct Contact {
     std::uint32_t i, j;   // j >= N: plane j - N
+    std::uint32_t k;      // its candidate (cand_)
     Vec3d n;              // unit normal from i towards j (the plane)
     double target;        // least separation speed after the solve [m/s]
     collision::ContactImpulse acc;
@@ -499,8 +501,21 @@ class CollisionEngine {
     std::uint64_t a, b;   // the particles' ids (a < b), or id and ~plane
     collision::ContactImpulse acc;
   };
+  // Candidates of the network: pairs (i < j, by i then j) and walls (j >= N, after i's pairs) that
+  // were closer than cand_reach_ = contact_speed dt + skin when the list was built at positions
+  // cand_x_. The list holds every contact of a later drift as long as the particles are the same
+  // (cand_ids_) and none has moved more than skin / 2 since. cand_acc_: each candidate's impulse of
+  // the last drift (zero if it was no contact), the warm start.
+  struct Candidate {
+    std::uint32_t i, j;
+  };
+  std::vector<Candidate> cand_;
+  std::vector<collision::ContactImpulse> cand_acc_;
+  std::vector<Vec3d> cand_x_;
+  std::vector<std::uint64_t> cand_ids_;
+  double cand_reach_ = 0.0, cand_skin_ = 0.0;
   std::vector<Contact> contacts_;
-  std::vector<WarmStart> warm_, warm_next_;
+  std::vector<WarmStart> warm_;
   std::vector<std::uint32_t> rest_off_, rest_adj_;   // resting partners of i: rest_adj_[rest_off_[i], rest_off_[i+1])
   std::vector<std::uint32_t> awake_;
   std::uint32_t dstamp_ = 0;
@@ -509,6 +524,8 @@ class CollisionEngine {
   /// Finds and solves the network at the drift's start [t, t + dt] (body_ synchronised at t);
   /// fills st's contact counts and the resting pairs.
   void solve_contacts(double t, double dt, DriftStats& st);
+  /// Rebuilds cand_ for the given reach, carrying the impulses over by particle ids.
+  void build_candidates(double reach, double skin);
   /// Whether (i, q) is a resting pair of two particles that are not awake (then it is no edge).
   [[nodiscard]] bool resting(std::uint32_t i, std::uint32_t q) const noexcept {
     if (rest_off_.empty() || awake_[i] == dstamp_ || awake_[q] == dstamp_) return false;

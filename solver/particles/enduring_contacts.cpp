@@ -9,6 +9,11 @@
 // A contact with gap g > 0 may still close half of it (separation speed >= -g / (2 dt)), so a
 // grain settles onto its neighbours over a few steps without ever touching them at speed.
 // Serial and in a fixed order: the same bits on any number of threads.
+// The contacts are found among candidates kept from drift to drift (a Verlet list: pairs and walls
+// within contact_speed * dt plus a skin when it was built; rebuilt when a particle has moved half
+// the skin, or the particles changed), so a bed at rest does no neighbour search; the candidates
+// are ordered by particle index, so the network's order, and the results, do not depend on when
+// the list was rebuilt.
 //
 // After the solve, a pair of the network whose pair time lies beyond t + dt cannot touch in this
 // drift as long as neither of them takes part in an event (straight flights): it is a resting pair,
@@ -20,6 +25,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "kernels/collision/contact_time.hpp"
@@ -32,6 +38,13 @@ namespace {
 /// Over-relaxation of the sweeps after the first (perf/README.md, "Beds that rest": 1.5 halved the
 /// sweeps of a settling bed against 1 and 1.8).
 constexpr double kOverRelax = 1.5;
+/// Sweeps without a new least change after which SOR gives way to plain Gauss-Seidel.
+constexpr int kStall = 4;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+/// Skin of the candidate list, a fraction of the largest diameter: the list is rebuilt when a
+/// particle has moved half of it.
+constexpr double kSkin = 0.1;
 
 /// The side of a contact: a solid sphere of radius r and mass m (I = 2/5 m r^2).
 collision::ContactSide sphere_side(double m, double r) noexcept {
@@ -44,85 +57,158 @@ bool key_less(std::uint64_t a1, std::uint64_t b1, std::uint64_t a2, std::uint64_
 
 }  // namespace
 
+void CollisionEngine::build_candidates(double reach, double skin) {
+  const std::uint32_t n = static_cast<std::uint32_t>(n_);
+  const std::uint32_t n_old = static_cast<std::uint32_t>(cand_ids_.size());
+  // The impulses of the old list by particle ids (the store may have changed between drifts).
+  warm_.clear();
+  for (std::size_t k = 0; k < cand_.size(); ++k) {
+    if (!(cand_acc_[k].n > 0.0)) continue;
+    const Candidate& c = cand_[k];
+    if (c.j >= n_old) {
+      warm_.push_back(WarmStart{cand_ids_[c.i], ~static_cast<std::uint64_t>(c.j - n_old), cand_acc_[k]});
+    } else {
+      const std::uint64_t a = cand_ids_[c.i], b = cand_ids_[c.j];
+      warm_.push_back(WarmStart{std::min(a, b), std::max(a, b), cand_acc_[k]});
+    }
+  }
+  std::sort(warm_.begin(), warm_.end(),
+            [](const WarmStart& x, const WarmStart& y) { return key_less(x.a, x.b, y.a, y.b); });
+
+  const double range = reach + skin;
+  double rmax = 0.0;
+  for (std::uint32_t i = 0; i < n; ++i) rmax = std::max(rmax, body_[i].r);
+  contact_cells_.build(dom_, n_, 2.0 * rmax + range, [this](std::size_t i) { return body_[i].x; },
+                       [this](std::size_t i) { return body_[i].r; });
+  cand_.clear();
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const Body& bi = body_[i];
+    const std::size_t first = cand_.size();
+    contact_cells_.for_each_near(bi.x, [&](std::uint32_t q, const CellList::Packed&) {
+      if (q <= i) return;
+      const Body& bq = body_[q];
+      if (norm(mi_(bq.x, bi.x)) - bi.r - bq.r < range) cand_.push_back(Candidate{i, q});
+    });
+    std::sort(cand_.begin() + static_cast<std::ptrdiff_t>(first), cand_.end(),
+              [](const Candidate& x, const Candidate& y) { return x.j < y.j; });
+    for (std::size_t w = 0; w < planes_.size(); ++w)
+      if (dot(planes_[w].normal, bi.x) - planes_[w].offset - bi.r < range)
+        cand_.push_back(Candidate{i, n + static_cast<std::uint32_t>(w)});
+  }
+  cand_acc_.assign(cand_.size(), collision::ContactImpulse{});
+  for (std::size_t k = 0; k < cand_.size() && !warm_.empty(); ++k) {
+    const Candidate& c = cand_[k];
+    std::uint64_t ka, kb;
+    if (c.j >= n) {
+      ka = ids_[c.i];
+      kb = ~static_cast<std::uint64_t>(c.j - n);
+    } else {
+      ka = std::min(ids_[c.i], ids_[c.j]);
+      kb = std::max(ids_[c.i], ids_[c.j]);
+    }
+    const auto it = std::lower_bound(warm_.begin(), warm_.end(), std::pair{ka, kb}, [](const WarmStart& w, const auto& key) {
+      return key_less(w.a, w.b, key.first, key.second);
+    });
+    if (it != warm_.end() && it->a == ka && it->b == kb) cand_acc_[k] = it->acc;
+  }
+  cand_x_.resize(n_);
+  for (std::uint32_t i = 0; i < n; ++i) cand_x_[i] = body_[i].x;
+  cand_ids_.assign(ids_, ids_ + n_);
+  cand_reach_ = reach;
+  cand_skin_ = skin;
+}
+
 void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
   const auto t_start = std::chrono::steady_clock::now();
   const double vc = params_.contact_speed;
   const double reach = vc * dt;   // gap below which a slow contact can close within the step
   const std::uint32_t n = static_cast<std::uint32_t>(n_);
   const std::size_t nw = planes_.size();
-  contacts_.clear();
   // The solve's tolerance is also a separation margin: a contact must open at tol_v more than its
   // target, so that what the sweeps leave (below tol_v) cannot make it touch within the step.
   const double tol_v = params_.contact_tolerance * vc;
+
+  // The candidate list stays while the particles are the same and none has moved more than half
+  // the skin since it was built.
   double rmax = 0.0;
   for (std::uint32_t i = 0; i < n; ++i) rmax = std::max(rmax, body_[i].r);
-  contact_cells_.build(dom_, n_, 2.0 * rmax + reach, [this](std::size_t i) { return body_[i].x; },
-                       [this](std::size_t i) { return body_[i].r; });
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const Body& bi = body_[i];
-    contact_cells_.for_each_near(bi.x, [&](std::uint32_t q, const CellList::Packed&) {
-      if (q <= i) return;
-      const Body& bq = body_[q];
-      const Vec3d r = mi_(bq.x, bi.x);   // from i towards q
-      const double dist = norm(r);
-      const double gap = dist - bi.r - bq.r;
-      if (!(gap < reach) || !(dist > 0.0)) return;
-      const Vec3d nrm = r * (1.0 / dist);
-      if (!(dot(bi.u - bq.u, nrm) < vc)) return;   // an impact: left to the events
-      contacts_.push_back(Contact{i, q, nrm, tol_v - 0.5 * std::max(gap, 0.0) / dt, {}, sphere_side(spin_[i].m, bi.r),
-                                  sphere_side(spin_[q].m, bq.r), rot_ ? params_.pp.mu : 0.0});
-    });
-    for (std::size_t w = 0; w < nw; ++w) {
-      const WallPlane& pl = planes_[w];
-      const double gap = dot(pl.normal, bi.x) - pl.offset - bi.r;
-      if (!(gap < reach)) continue;
-      const Vec3d nrm = -pl.normal;   // towards the wall
-      if (!(dot(bi.u, nrm) < vc)) continue;
-      contacts_.push_back(Contact{i, n + static_cast<std::uint32_t>(w), nrm, tol_v - 0.5 * std::max(gap, 0.0) / dt, {},
-                                  sphere_side(spin_[i].m, bi.r), collision::ContactSide{}, rot_ ? pl.mat.mu : 0.0});
-    }
+  const double skin = kSkin * 2.0 * rmax;
+  bool valid = cand_ids_.size() == n_ && reach == cand_reach_ && skin == cand_skin_ &&
+               std::equal(cand_ids_.begin(), cand_ids_.end(), ids_);
+  const double lim2 = 0.25 * skin * skin;
+  for (std::uint32_t i = 0; i < n && valid; ++i) valid = norm2(mi_(body_[i].x, cand_x_[i])) < lim2;
+  if (!valid) {
+    build_candidates(reach, skin);
+    ++prof_.contact_lists;
   }
 
-  // Warm start: last drift's impulse of the same contact, on the current tangent plane and cone.
-  auto key_of = [this, n](const Contact& c) {
-    if (c.j >= n) return std::pair<std::uint64_t, std::uint64_t>{ids_[c.i], ~static_cast<std::uint64_t>(c.j - n)};
-    const std::uint64_t a = ids_[c.i], b = ids_[c.j];
-    return std::pair<std::uint64_t, std::uint64_t>{std::min(a, b), std::max(a, b)};
-  };
-  // A plane's side of the update: at rest, and nothing it receives is kept.
+  // The network: candidates closer than reach and approaching slower than vc (faster: an impact,
+  // left to the events), warm-started by last drift's impulse on the current tangent plane and cone.
   Vec3d plane_u{}, plane_w{};
   auto other = [&](const Contact& c) -> std::pair<Vec3d*, Vec3d*> {
     if (c.j < n) return {&body_[c.j].u, &spin_[c.j].w};
-    plane_u = plane_w = Vec3d{};
+    plane_u = plane_w = Vec3d{};   // a plane's side of the update: at rest, and nothing it receives is kept
     return {&plane_u, &plane_w};
   };
-  for (Contact& c : contacts_) {
-    const auto [ka, kb] = key_of(c);
-    const auto it = std::lower_bound(warm_.begin(), warm_.end(), std::pair{ka, kb}, [](const WarmStart& w, const auto& k) {
-      return key_less(w.a, w.b, k.first, k.second);
-    });
-    if (it == warm_.end() || it->a != ka || it->b != kb) continue;
-    const auto [u2, w2] = other(c);
-    const collision::ContactSide& a = c.a;
-    const collision::ContactSide& b = c.b;
-    collision::ContactImpulse p = it->acc;
-    p.t = p.t - dot(p.t, c.n) * c.n;
-    const double lim = c.mu * p.n, mag = norm(p.t);
-    if (mag > lim) p.t = mag > 0.0 ? p.t * (lim / mag) : Vec3d{};
-    const Vec3d imp = p.n * c.n + p.t;
-    const Vec3d nxp = cross(c.n, imp);
-    body_[c.i].u -= a.inv_m * imp;
-    spin_[c.i].w -= (a.r * a.inv_i) * nxp;
-    *u2 += b.inv_m * imp;
-    *w2 -= (b.r * b.inv_i) * nxp;
-    c.acc = p;
+  contacts_.clear();
+  for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(cand_.size()); ++k) {
+    const Candidate& cd = cand_[k];
+    const Body& bi = body_[cd.i];
+    collision::ContactImpulse p = cand_acc_[k];
+    cand_acc_[k] = collision::ContactImpulse{};
+    Vec3d nrm;
+    double gap;
+    collision::ContactSide side_b{};
+    double mu;
+    if (cd.j < n) {
+      const Body& bq = body_[cd.j];
+      const Vec3d r = mi_(bq.x, bi.x);   // from i towards q
+      const double dist = norm(r);
+      gap = dist - bi.r - bq.r;
+      if (!(gap < reach) || !(dist > 0.0)) continue;
+      nrm = r * (1.0 / dist);
+      if (!(dot(bi.u - bq.u, nrm) < vc)) continue;
+      side_b = sphere_side(spin_[cd.j].m, bq.r);
+      mu = rot_ ? params_.pp.mu : 0.0;
+    } else {
+      const WallPlane& pl = planes_[cd.j - n];
+      gap = dot(pl.normal, bi.x) - pl.offset - bi.r;
+      if (!(gap < reach)) continue;
+      nrm = -pl.normal;   // towards the wall
+      if (!(dot(bi.u, nrm) < vc)) continue;
+      mu = rot_ ? pl.mat.mu : 0.0;
+    }
+    Contact c{cd.i, cd.j, k, nrm, tol_v - 0.5 * std::max(gap, 0.0) / dt, {}, sphere_side(spin_[cd.i].m, bi.r), side_b, mu};
+    if (p.n > 0.0) {
+      p.t = p.t - dot(p.t, c.n) * c.n;
+      const double lim = c.mu * p.n, mag = norm(p.t);
+      if (mag > lim) p.t = mag > 0.0 ? p.t * (lim / mag) : Vec3d{};
+      c.acc = p;
+    }
+    contacts_.push_back(c);
   }
+  // An impulse imp on j (-imp on i) of contact c, applied to the velocities.
+  auto apply = [&](const Contact& c, const Vec3d& imp) {
+    const auto [u2, w2] = other(c);
+    const Vec3d nxp = cross(c.n, imp);
+    body_[c.i].u -= c.a.inv_m * imp;
+    spin_[c.i].w -= (c.a.r * c.a.inv_i) * nxp;
+    *u2 += c.b.inv_m * imp;
+    *w2 -= (c.b.r * c.b.inv_i) * nxp;
+  };
+  // Applied once the network is known (an impulse changes the approach speeds that select it).
+  for (const Contact& c : contacts_)
+    if (c.acc.n > 0.0) apply(c, c.acc.n * c.n + c.acc.t);
 
-  int sweeps = 0;
+  // The first sweep plain (a lone contact is then solved exactly), the later ones over-relaxed:
+  // projected SOR contracts faster than Gauss-Seidel through a deep network. Where it stalls (no new
+  // least change for kStall sweeps: the projections of a jammed random packing can make it cycle)
+  // the rest of the sweeps are plain.
+  int sweeps = 0, best_at = 0;
+  double best = kInfinity;
+  bool plain = false;
   while (!contacts_.empty() && sweeps < params_.contact_iterations) {
-    // The first sweep plain (a lone contact is then solved exactly), the later ones over-relaxed:
-    // projected SOR contracts faster than Gauss-Seidel through a deep network.
-    const double omega = sweeps == 0 ? 1.0 : kOverRelax;
+    const double omega = sweeps == 0 || plain ? 1.0 : kOverRelax;
     double change = 0.0;
     for (Contact& c : contacts_) {
       const auto [u2, w2] = other(c);
@@ -131,6 +217,12 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
     }
     ++sweeps;
     if (change <= tol_v) break;
+    if (change < best) {
+      best = change;
+      best_at = sweeps;
+    } else if (sweeps - best_at > kStall) {
+      plain = true;
+    }
   }
 
   // A pair rests if it does not touch before t + dt: CollisionEngine::pair_time's expression for
@@ -142,12 +234,10 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
   };
   // Results: wall impulses, the warm start of the next drift, the resting pairs.
   wall_impulse_.assign(nw, 0.0);
-  warm_next_.clear();
   rest_off_.assign(n_ + 1, 0u);
   for (const Contact& c : contacts_) {
     if (c.acc.n > 0.0) {
-      const auto [ka, kb] = key_of(c);
-      warm_next_.push_back(WarmStart{ka, kb, c.acc});
+      cand_acc_[c.k] = c.acc;
       if (c.j >= n) {
         wall_impulse_[c.j - n] += c.acc.n;
         ++st.wall_contacts;
@@ -160,9 +250,6 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
       ++rest_off_[c.j + 1];
     }
   }
-  std::sort(warm_next_.begin(), warm_next_.end(),
-            [](const WarmStart& x, const WarmStart& y) { return key_less(x.a, x.b, y.a, y.b); });
-  warm_.swap(warm_next_);
   for (std::uint32_t i = 0; i < n; ++i) rest_off_[i + 1] += rest_off_[i];
   rest_adj_.resize(rest_off_[n]);
   std::vector<std::uint32_t>& fill = slot_;   // scratch cursor (slot_ is rewritten by every cluster)
