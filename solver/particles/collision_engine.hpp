@@ -279,9 +279,12 @@ class CollisionEngine {
   [[nodiscard]] const CollisionParams& params() const noexcept { return params_; }
   /// Size of the largest cluster in the last sub-interval (diagnostic for the choice of K).
   [[nodiscard]] std::size_t largest_cluster() const noexcept { return largest_cluster_; }
-  /// Normal impulse each plane received in the last drift [N s] (planes() order): the enduring
-  /// contacts' and the wall events'. Divided by dt, the force on the wall.
+  /// Normal impulse each plane received from its enduring contacts in the last drift [N s]
+  /// (planes() order; wall events not included). Divided by dt, the force on the wall.
   [[nodiscard]] const std::vector<double>& wall_impulse() const noexcept { return wall_impulse_; }
+  /// Friction impulse each plane exerted on the particles of its enduring contacts in the last
+  /// drift [N s] (in the plane; planes() order).
+  [[nodiscard]] const std::vector<Vec3d>& wall_friction_impulse() const noexcept { return wall_friction_; }
 
   /// Time per phase and counters, accumulated over drifts (for perf/collision_engine_profile).
   [[nodiscard]] const EngineProfile& profile() const noexcept { return prof_; }
@@ -520,6 +523,7 @@ class CollisionEngine {
   std::vector<std::uint32_t> awake_;
   std::uint32_t dstamp_ = 0;
   std::vector<double> wall_impulse_;
+  std::vector<Vec3d> wall_friction_;
   CellList contact_cells_;
   /// Finds and solves the network at the drift's start [t, t + dt] (body_ synchronised at t);
   /// fills st's contact counts and the resting pairs.

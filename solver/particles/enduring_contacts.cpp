@@ -234,12 +234,14 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
   };
   // Results: wall impulses, the warm start of the next drift, the resting pairs.
   wall_impulse_.assign(nw, 0.0);
+  wall_friction_.assign(nw, Vec3d{});
   rest_off_.assign(n_ + 1, 0u);
   for (const Contact& c : contacts_) {
     if (c.acc.n > 0.0) {
       cand_acc_[c.k] = c.acc;
       if (c.j >= n) {
         wall_impulse_[c.j - n] += c.acc.n;
+        wall_friction_[c.j - n] -= c.acc.t;   // acc acts on the wall, -acc on the particle
         ++st.wall_contacts;
       } else {
         ++st.contacts;

@@ -39,7 +39,7 @@ double weight(const ParticleStore& s) {
 }
 
 struct Outcome {
-  Vec3d wall_force{};          // sum over planes of impulse * normal / time, over the last window [N]
+  Vec3d wall_force{};          // force of the planes on the grains (normal and friction), over the last window [N]
   double max_overlap = 0.0;    // largest relative overlap of the run
   std::size_t late_impacts = 0;
   double vmax = 0.0;           // fastest grain at the end [m/s]
@@ -53,9 +53,9 @@ Outcome settle(CollisionEngine& e, ParticleStore& s, const Vec3d& g, int steps, 
     const DriftStats st = e.drift(s, k * kDt, kDt);
     o.max_overlap = std::max(o.max_overlap, st.max_overlap);
     if (k >= steps - window) {
-      // The planes push on the grains along their normals (into the domain).
+      // The planes push on the grains along their normals (into the domain), and rub on them.
       for (std::size_t w = 0; w < e.planes().size(); ++w)
-        o.wall_force += e.wall_impulse()[w] / (window * kDt) * e.planes()[w].normal;
+        o.wall_force += (1.0 / (window * kDt)) * (e.wall_impulse()[w] * e.planes()[w].normal + e.wall_friction_impulse()[w]);
       o.late_impacts += st.pp_collisions + st.wall_collisions;
     }
   }
@@ -96,6 +96,44 @@ TEST_CASE("beds: a poured bed of equal spheres packs at a random packing fractio
   // Rest: the floor carries the weight (1 %, the issue's bound), no impacts, the grains at rest
   // to a few of the solve's tolerance tol_v = 5e-5 m/s, no overlap beyond the engine's round-off.
   CHECK(std::abs(o.wall_force.y / weight(s) - 1.0) < 0.01);
+  CHECK(o.late_impacts == 0);
+  CHECK(o.vmax < 4.0 * kTol * kVc);
+  CHECK(o.max_overlap < 1e-9);
+}
+
+TEST_CASE("beds: a bed on a tilted floor flows down to the end wall and rests there, the walls carry its weight") {
+  // 600 spheres of 1 mm rained (6 x 6 per layer) onto the floor of a box closed in x and y,
+  // periodic in z (9.6 mm), with gravity tilted by 30 degrees towards the wall x = lo. Spheres
+  // without rolling resistance roll down a flat floor at any tilt (5/7 g sin(theta) for a lone
+  // one), so the bed does not rest where it landed: it gathers against the end wall and comes to
+  // rest there. e = 0.5, mu = 0.4; 1 s of 1 ms steps.
+  const double th = 30.0 * std::numbers::pi / 180.0;
+  const Vec3d g{-kG * std::sin(th), -kG * std::cos(th), 0.0};
+  Domain dom;
+  dom.lo = {0.0, 0.0, 0.0};
+  dom.hi = {6 * 1.6 * kD, 0.03, 6 * 1.6 * kD};
+  dom.axis = {AxisKind::walls, AxisKind::walls, AxisKind::periodic};
+  dom.wall = {0.5, 0.4};
+  ParticleStore s(FieldSet{true, false});
+  test::add_rain(s, 600, kD, 6, 6, 2.0 * kD, 11);
+  auto mean_x = [&] {
+    double m = 0.0;
+    for (std::size_t i = 0; i < s.size(); ++i) m += s.position(i).x;
+    return m / static_cast<double>(s.size());
+  };
+  const double x0 = mean_x();
+  CollisionEngine e(dom, bed_params(0.4));
+  const Outcome o = settle(e, s, g, 1000, 200);
+  const double w = weight(s);
+  MESSAGE("centre moved by " << (mean_x() - x0) / kD << " d; wall force / weight (" << o.wall_force.x / w << ", "
+                             << o.wall_force.y / w << "), fastest " << o.vmax << " m/s");
+  // The bed went down the slope: its centre moved towards x = lo (by about a diameter: a bed six
+  // layers deep over the whole floor tilts its surface to the end wall).
+  CHECK(mean_x() - x0 < -0.5 * kD);
+  // At rest, the floor and the end wall together carry the tilted weight -M g, by their normal
+  // and their friction impulses: both components to 1 % of the weight (the issue's bound).
+  CHECK(std::abs(o.wall_force.x / w - std::sin(th)) < 0.01);
+  CHECK(std::abs(o.wall_force.y / w - std::cos(th)) < 0.01);
   CHECK(o.late_impacts == 0);
   CHECK(o.vmax < 4.0 * kTol * kVc);
   CHECK(o.max_overlap < 1e-9);
