@@ -15,12 +15,15 @@ OUT is the output folder of `sluice run` (default out/sudden_expansion). Writes 
     wall_impacts.png               collisions.h5: histograms of impact angle, normal and
                                    tangential speed, and of where the bottom wall is hit
 
-File layouts: docs/output.md. Which tracked ids are start-up and which random particles is read
-from the case file (the source sizes give each source's id range, ids being consecutive per
-source from 0): --case, else cases/<name>/case.toml of this repository with the name from
-OUT/summary.json (or OUT's folder name). Without it, fig5 shows every tracked particle and fig6 is
-skipped. A missing file or dataset skips its figure with a message; the others are still drawn.
-Needs numpy, h5py and matplotlib. Lengths are plotted in mm.
+File layouts: docs/output.md. Everything is read from OUT, so a moved or copied output folder
+draws every figure: the domain and the step from OUT/case.toml (the copy of the case file that
+sluice writes), each source's id range from OUT/provenance.json, and which tracked ids are
+start-up and which random particles from trajectories.h5 (/listed). --case overrides the case
+file; output folders written before sluice kept these fall back to the case file's source sizes
+(ids are consecutive per source from 0) and to cases/<name>/case.toml of this repository, with
+the name from OUT/summary.json (or OUT's folder name); without any, fig5 shows every tracked
+particle and fig6 is skipped. A missing file or dataset skips its figure with a message; the
+others are still drawn. Needs numpy, h5py and matplotlib. Lengths are plotted in mm.
 """
 import argparse
 import json
@@ -119,6 +122,21 @@ class Case:
         if x_lo.get("kind") == "inlet" and x_lo.get("profile") == "power_law":
             self.step_top = x_lo["axis_pos"] - x_lo["radius"]
 
+    def use_provenance(self, out):
+        """Source id ranges from OUT/provenance.json, when sluice wrote one (exact for every kind)."""
+        prov = out / "provenance.json"
+        if not prov.is_file():
+            return
+        try:
+            p = json.loads(prov.read_text())
+        except (ValueError, OSError):
+            return
+        sources = p.get("sources")
+        if not self.traj_sources:
+            self.traj_sources = p.get("trajectories", {}).get("sources", [])
+        if isinstance(sources, list) and sources:
+            self.ranges = [(s["first_id"], s["first_id"] + s["count"]) for s in sources]
+
     def source_of(self, ids):
         """1-based source index of each id (0 where unknown)."""
         s = np.zeros(len(ids), dtype=int)
@@ -136,6 +154,8 @@ class Case:
 def find_case(out, explicit):
     if explicit:
         return Path(explicit)
+    if (out / "case.toml").is_file():  # the copy sluice keeps in its output folder
+        return out / "case.toml"
     name = out.resolve().name
     summary = out / "summary.json"
     if summary.is_file():
@@ -236,11 +256,13 @@ def fig4(out, figs, case):
 
 
 def read_trajectories(out):
+    """Times, ids, positions and the /listed group mask (None in files without it)."""
     with h5py.File(need(out / "trajectories.h5"), "r") as f:
         t, ids, x = dataset(f, "time"), dataset(f, "id"), dataset(f, "position")
+        listed = f["listed"][()].astype(bool) if "listed" in f else None
     if x.ndim != 3 or x.shape[0] != len(t) or x.shape[1] != len(ids):
         raise Skip("trajectories.h5: /position has shape {}, expected (M, K, 3)".format(x.shape))
-    return t, ids, x
+    return t, ids, x, listed
 
 
 def paths(ax, x, length_x):
@@ -260,8 +282,9 @@ def paths(ax, x, length_x):
 
 
 def trajectory_figure(out, figs, case, which):
-    t, ids, x = read_trajectories(out)
-    listed = case.listed(ids)
+    t, ids, x, listed = read_trajectories(out)
+    if listed is None:
+        listed = case.listed(ids)
     if which == "startup":
         sel = listed if listed is not None else np.ones(len(ids), dtype=bool)
         name = "fig5_startup_trajectories.png"
@@ -373,6 +396,7 @@ def main():
         case = Case(None)
     if case_path is None:
         print("plot_seed.py: no case file found (give --case): source groups unknown")
+    case.use_provenance(out)
     figs = out / "figures"
     figs.mkdir(exist_ok=True)
     drawn = 0

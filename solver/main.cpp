@@ -20,6 +20,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -163,6 +164,7 @@ int main(int argc, char** argv) {
   sluice::RunOptions opt;
   opt.output_dir = std::filesystem::path(output_dir.empty() ? params.run.output_dir : output_dir);
   opt.progress = quiet ? nullptr : &std::cout;
+  opt.provenance = sluice::Provenance{case_file, std::vector<std::string>(argv, argv + argc)};
   try {
     if (!quiet) std::cout << scene.describe() << fmt::format("output      {}\n", opt.output_dir->string());
     const sluice::RunSummary sum = sluice::run_scene(scene, opt);

@@ -404,9 +404,13 @@ Scene build_scene(const CaseParams& p) {
   fields.fluid_at_p = p.coupling.has_value();   // the quiescent fluid is uniform: no arrays
   sc.particles = ParticleStore(fields);
   const std::vector<seeding::IdRange> ranges = seeding::seed_particles(sc.particles, p.particles.init, sc.domain);
+  sc.origins.source_ids.assign(ranges.begin(), ranges.end());
   if (p.trajectories.any()) {
     sc.tracked_ids = seeding::trajectory_ids(p.trajectories, ranges);
     sc.track_every = p.trajectories.every;
+    sc.origins.trajectory_sources = p.trajectories.sources;
+    sc.origins.random_source = p.trajectories.random_source;
+    sc.origins.random_count = p.trajectories.random_count;
   }
 
   if (p.fluid && p.fluid->solved()) {

@@ -42,6 +42,7 @@
 #include "solver/particles/collision_engine.hpp"
 #include "solver/particles/domain.hpp"
 #include "solver/particles/kick.hpp"
+#include "solver/io/provenance.hpp"
 #include "solver/particles/particle_store.hpp"
 
 namespace sluice {
@@ -66,6 +67,7 @@ struct Scene {
   /// Ids whose trajectories are recorded (empty: none), and every how many particle steps.
   std::vector<std::uint64_t> tracked_ids;
   std::uint64_t track_every = 1;
+  ParticleOrigins origins;   ///< id range of each source and the trajectory groups (provenance)
   bool collision_statistics = true;
   double steady_tol = 1e-6;   ///< steady fluid: stop when the step residuals fall below [-]
   std::optional<fluid::AverageWindow> average;   ///< time-average the fluid fields over (none: off)

@@ -132,7 +132,10 @@ class RunRecords {
         engine_ = sc.collisions.get();
       }
     }
-    if (!sc.tracked_ids.empty()) trajectories_.emplace(sc.tracked_ids);
+    if (!sc.tracked_ids.empty()) {
+      trajectories_.emplace(sc.tracked_ids);
+      trajectories_->set_groups(sc.origins);
+    }
   }
   RunRecords(const RunRecords&) = delete;
   RunRecords& operator=(const RunRecords&) = delete;
@@ -539,6 +542,8 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
 }  // namespace
 
 RunSummary run_scene(Scene& sc, const RunOptions& opt) {
+  if (opt.output_dir && opt.provenance)
+    write_provenance(*opt.output_dir, *opt.provenance, sc.origins, omp_get_max_threads());
   if (sc.fluid_solver && !sc.coupler) return fluid_time_loop(sc, opt);
   // The one place where the runtime choices become compile-time ones.
   return std::visit(

@@ -22,6 +22,7 @@
 #include <optional>
 #include <ostream>
 
+#include "solver/io/provenance.hpp"
 #include "solver/io/run_summary.hpp"
 #include "solver/scene.hpp"
 
@@ -32,6 +33,8 @@ struct RunOptions {
   std::optional<std::filesystem::path> output_dir;
   std::ostream* progress = nullptr;   ///< where the progress line goes; nullptr = quiet
   double progress_interval_s = 1.5;   ///< wall time between progress lines [s]
+  /// Written into output_dir (case.toml, provenance.json) before the first step; none: not written.
+  std::optional<Provenance> provenance;
 };
 
 /// Runs the scene from t = 0 to run.t_end (a steady fluid: until converged, at most to t_end).

@@ -1,18 +1,20 @@
 // The HDF5 (1.10 C API) writing helpers shared by the output files (hdf5_snapshot.cpp,
 // collision_statistics_writer.cpp, trajectory_recorder.cpp): an RAII handle, so that an error
 // path closes what it opened; scalar and string attributes; datasets of rank 1 to 3 with an
-// optional `units` attribute; and the file frame (create, write, flush) whose errors name the
-// file. Every failure throws OutputError ("FILE: HDF5: cannot WHAT").
+// optional `units` attribute; and the file frame (create, write, flush, atomic replacement) whose
+// errors name the file. Every failure throws OutputError ("FILE: HDF5: cannot WHAT").
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
+#include <system_error>
 #include <utility>
 
 #include <hdf5.h>
 
+#include "solver/io/atomic_file.hpp"
 #include "solver/io/hdf5_snapshot.hpp"
 
 namespace sluice::h5 {
@@ -65,17 +67,25 @@ Handle dataset(hid_t where, const char* name, hid_t file_type, hid_t mem_type, s
 Handle rows_dataset(hid_t where, const char* name, hid_t file_type, hid_t mem_type, std::size_t n, std::size_t cols,
                     const void* data, const char* units = nullptr);
 
-/// Creates `file` (replacing any file of that name), writes its content with `write(file id)`
-/// and flushes it. HDF5's own error printing is switched off (errors are reported by
-/// exceptions); any OutputError is rethrown with the file name in front.
+/// Creates `file` (replacing any file of that name) atomically: writes its content with
+/// `write(file id)` into temporary_of(file), closes it and commits it (atomic_file.hpp), so that
+/// `file` is at every instant either absent, its previous version or complete. HDF5's own error
+/// printing is switched off (errors are reported by exceptions); any OutputError is rethrown with
+/// the file name in front.
 template <class Write>
 void write_file(const std::filesystem::path& file, Write&& write) {
+  const std::filesystem::path tmp = temporary_of(file);
   try {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    Handle f(H5Fcreate(file.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create the file");
-    std::forward<Write>(write)(f.get());
-    check(H5Fflush(f.get(), H5F_SCOPE_LOCAL), "flush the file");
+    {
+      Handle f(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create the file");
+      std::forward<Write>(write)(f.get());
+      check(H5Fflush(f.get(), H5F_SCOPE_LOCAL), "flush the file");
+    }
+    commit_file(tmp, file);
   } catch (const OutputError& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
     throw OutputError(file.string() + ": " + e.what());
   }
 }

@@ -1,10 +1,10 @@
 // Run summary formatting: see run_summary.hpp.
 #include "solver/io/run_summary.hpp"
 
-#include <fstream>
 
 #include <fmt/format.h>
 
+#include "solver/io/atomic_file.hpp"
 #include "solver/io/hdf5_snapshot.hpp"
 
 namespace sluice {
@@ -154,11 +154,8 @@ std::string RunSummary::json() const {
 }
 
 void RunSummary::write(const std::filesystem::path& dir) const {
-  for (const auto& [file, body] : {std::pair{"summary.txt", text()}, std::pair{"summary.json", json()}}) {
-    std::ofstream out(dir / file, std::ios::binary | std::ios::trunc);
-    out << body;
-    if (!out) throw OutputError("cannot write " + (dir / file).string());
-  }
+  write_file_atomically(dir / "summary.txt", text());
+  write_file_atomically(dir / "summary.json", json());
 }
 
 }  // namespace sluice

@@ -27,6 +27,20 @@ TrajectoryRecorder::TrajectoryRecorder(std::vector<std::uint64_t> ids)
       throw std::invalid_argument("TrajectoryRecorder: particle id " + std::to_string(ids_[k]) + " is listed twice");
 }
 
+void TrajectoryRecorder::set_groups(const ParticleOrigins& o) {
+  source_.assign(ids_.size(), 0);
+  listed_.assign(ids_.size(), 0);
+  for (std::size_t k = 0; k < ids_.size(); ++k) {
+    for (std::size_t s = 0; s < o.source_ids.size(); ++s)
+      if (ids_[k] >= o.source_ids[s].first && ids_[k] < o.source_ids[s].second)
+        source_[k] = static_cast<std::uint32_t>(s + 1);
+    listed_[k] = std::find(o.trajectory_sources.begin(), o.trajectory_sources.end(), source_[k]) !=
+                         o.trajectory_sources.end()
+                     ? 1
+                     : 0;
+  }
+}
+
 void TrajectoryRecorder::reserve(std::size_t samples) {
   time_.reserve(samples);
   pos_.reserve(3 * samples * ids_.size());
@@ -69,6 +83,10 @@ void TrajectoryRecorder::write(const std::filesystem::path& file) const {
     h5::scalar_attribute(f, "particles", H5T_NATIVE_UINT64, k);
     h5::dataset(f, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m}, time_.data(), "s");
     h5::dataset(f, "id", H5T_STD_U64LE, H5T_NATIVE_UINT64, {k}, ids_.data(), "-");
+    if (!source_.empty()) {
+      h5::dataset(f, "source", H5T_STD_U32LE, H5T_NATIVE_UINT32, {k}, source_.data(), "-");
+      h5::dataset(f, "listed", H5T_STD_U8LE, H5T_NATIVE_UINT8, {k}, listed_.data(), "-");
+    }
     h5::dataset(f, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, pos_.data(), "m");
     h5::dataset(f, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, vel_.data(), "m/s");
   });

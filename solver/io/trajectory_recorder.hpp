@@ -1,11 +1,14 @@
 // TrajectoryRecorder: the paths of a chosen set of particles (by id), sampled whenever the time
 // loop asks, written as trajectories.h5 (HDF5 1.10 C API, docs/output.md, section
-// `trajectories.h5`, its own format_version, 1):
+// `trajectories.h5`, its own format_version, 2):
 //
-//   /            attributes: format_version (int32, 1), sluice_version (string),
+//   /            attributes: format_version (int32, 2), sluice_version (string),
 //                            samples (uint64): M, particles (uint64): K
 //   /time        float64 (M)        s     sample times
 //   /id          uint64  (K)        -     tracked ids, in the order given to the constructor
+//   /source      uint32  (K)        -     1-based [[particles.init]] source of each (0: none)
+//   /listed      uint8   (K)        -     1: its source is in [trajectories] sources, 0: drawn at
+//                                         random (both only after set_groups)
 //   /position    float64 (M, K, 3)  m     centre of particle k at sample m
 //   /velocity    float64 (M, K, 3)  m/s   its translational velocity
 // Every dataset carries a string attribute `units`. A tracked id that is not in the store at a
@@ -24,17 +27,23 @@
 #include <vector>
 
 #include "kernels/core/vec3.hpp"
+#include "solver/io/provenance.hpp"
 #include "solver/particles/particle_store.hpp"
 
 namespace sluice {
 
 /// Format version of trajectories.h5 (root attribute format_version).
-inline constexpr int trajectory_format_version = 1;
+/// 2: /source and /listed (the trajectory groups) added.
+inline constexpr int trajectory_format_version = 2;
 
 class TrajectoryRecorder {
  public:
   /// Tracks these ids (each at most once, else std::invalid_argument); none is allowed.
   explicit TrajectoryRecorder(std::vector<std::uint64_t> ids);
+
+  /// Records the source of each tracked id and whether it is tracked as part of a listed source
+  /// (written as /source and /listed).
+  void set_groups(const ParticleOrigins& origins);
 
   /// Appends one sample at time t [s] of every tracked particle of `store`.
   void sample(double t, const ParticleStore& store);
@@ -65,6 +74,8 @@ class TrajectoryRecorder {
   std::vector<std::size_t> index_;                       // k -> store index (npos: absent)
   std::vector<double> time_;
   std::vector<double> pos_, vel_;  // (M, K, 3) row-major
+  std::vector<std::uint32_t> source_;   // k -> 1-based source (empty: groups not set)
+  std::vector<std::uint8_t> listed_;    // k -> 1 if its source is listed
 };
 
 }  // namespace sluice

@@ -3,11 +3,11 @@
 #include "solver/io/xdmf_index.hpp"
 
 #include <cmath>
-#include <fstream>
 
 #include <fmt/format.h>
 
 #include "solver/fluid/fluid_solver.hpp"
+#include "solver/io/atomic_file.hpp"
 #include "solver/io/hdf5_snapshot.hpp"
 
 namespace sluice {
@@ -27,20 +27,6 @@ std::string attribute(const std::string& file, const char* name, const char* kin
   return fmt::format("        <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", name, kind) +
          data_item(file, fmt::format("/particles/{}", name).c_str(), n, cols, type, precision) +
          "        </Attribute>\n";
-}
-
-/// Writes `text` to `file` through a temporary file renamed over it (never a half-written index).
-void write_atomically(const std::filesystem::path& file, const std::string& text) {
-  std::filesystem::path tmp = file;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out) throw OutputError("cannot write " + tmp.string());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + file.string() + ": " + ec.message());
 }
 
 const char* xdmf_header =
@@ -77,7 +63,7 @@ std::string XdmfIndex::text() const {
   return s;
 }
 
-void XdmfIndex::write(const std::filesystem::path& file) const { write_atomically(file, text()); }
+void XdmfIndex::write(const std::filesystem::path& file) const { write_file_atomically(file, text()); }
 
 FluidXdmfIndex::Layout FluidXdmfIndex::layout_of(const fluid::FluidSolver& solver) {
   const fluid::Grid& g = solver.grid();
@@ -163,6 +149,6 @@ std::string FluidXdmfIndex::text() const {
   return s;
 }
 
-void FluidXdmfIndex::write(const std::filesystem::path& file) const { write_atomically(file, text()); }
+void FluidXdmfIndex::write(const std::filesystem::path& file) const { write_file_atomically(file, text()); }
 
 }  // namespace sluice

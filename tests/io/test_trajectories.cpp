@@ -65,7 +65,7 @@ TEST_CASE("records: trajectories.h5 round trip with the documented layout") {
 
   const hid_t f = H5Fopen(file.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   REQUIRE(f >= 0);
-  CHECK(attribute<std::int32_t>(f, "format_version", H5T_NATIVE_INT32) == 1);
+  CHECK(attribute<std::int32_t>(f, "format_version", H5T_NATIVE_INT32) == sluice::trajectory_format_version);
   CHECK(attribute<std::uint64_t>(f, "samples", H5T_NATIVE_UINT64) == m);
   CHECK(attribute<std::uint64_t>(f, "particles", H5T_NATIVE_UINT64) == k);
   CHECK(dims_of(f, "/time") == std::vector<hsize_t>{m});
@@ -99,4 +99,24 @@ TEST_CASE("records: trajectories.h5 round trip with the documented layout") {
   } catch (const OutputError& e) {
     CHECK(std::string(e.what()).find(bad_file.string()) == 0);
   }
+}
+
+TEST_CASE("records: trajectories.h5 names each tracked id's source and group (set_groups)") {
+  // Sources: ids [0, 3) and [3, 10); source 1 listed, ids 4 and 8 drawn at random from source 2.
+  TrajectoryRecorder tr({0, 1, 2, 4, 8});
+  ParticleOrigins o;
+  o.source_ids = {{0, 3}, {3, 10}};
+  o.trajectory_sources = {1};
+  o.random_source = 2;
+  o.random_count = 2;
+  tr.set_groups(o);
+  tr.sample(0.0, store_at(0.0, {0, 1, 2, 4, 8}));
+  testing::TempDir dir("trajectory_groups");
+  const auto file = dir.path() / "trajectories.h5";
+  tr.write(file);
+  const hid_t f = H5Fopen(file.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  CHECK(read<std::uint32_t>(f, "/source", H5T_NATIVE_UINT32, 5) == std::vector<std::uint32_t>{1, 1, 1, 2, 2});
+  CHECK(read<std::uint8_t>(f, "/listed", H5T_NATIVE_UINT8, 5) == std::vector<std::uint8_t>{1, 1, 1, 0, 0});
+  H5Fclose(f);
 }
