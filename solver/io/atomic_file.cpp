@@ -39,9 +39,9 @@ void commit_file(const std::filesystem::path& tmp, const std::filesystem::path& 
   std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + file.string() + ": " + ec.message());
-  const std::filesystem::path folder = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
-  sync_path(folder, true);
 }
+
+void sync_folder(const std::filesystem::path& dir) { sync_path(dir.empty() ? std::filesystem::path(".") : dir, true); }
 
 void write_file_atomically(const std::filesystem::path& file, const std::string& text) {
   const std::filesystem::path tmp = temporary_of(file);

@@ -156,6 +156,7 @@ std::string RunSummary::json() const {
 void RunSummary::write(const std::filesystem::path& dir) const {
   write_file_atomically(dir / "summary.txt", text());
   write_file_atomically(dir / "summary.json", json());
+  sync_folder(dir);   // the run's last write: every rename into the folder durable
 }
 
 }  // namespace sluice

@@ -36,8 +36,9 @@ using namespace sluice::testing;
 
 namespace {
 
-/// Starts `sluice run CASE --threads 1 --quiet --output OUT`, kills it with SIGKILL after `delay`
-/// and reaps it. Returns whether the kill found it still running.
+/// Starts `sluice run CASE --threads 1 --quiet --output OUT`, waits until its first snapshot exists
+/// (or it ended), kills it with SIGKILL `delay` later and reaps it. Returns whether the kill found
+/// it still running.
 bool run_and_kill(const fs::path& case_file, const fs::path& out, std::chrono::milliseconds delay) {
   const std::string exe = sluice_exe().string(), c = case_file.string(), o = out.string();
   std::vector<std::string> args{exe, "run", c, "--threads", "1", "--quiet", "--output", o};
@@ -52,6 +53,10 @@ bool run_and_kill(const fs::path& case_file, const fs::path& out, std::chrono::m
   const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   REQUIRE(rc == 0);
+  // Start-up (seeding, the fluid's set-up) takes a machine-dependent time: the delay counts from
+  // the first snapshot, so that it lands among the writes on any machine.
+  while (!fs::exists(out / "snapshot_000000.h5") && waitpid(pid, nullptr, WNOHANG) == 0)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   std::this_thread::sleep_for(delay);
   const bool running = waitpid(pid, nullptr, WNOHANG) == 0;
   if (running) kill(pid, SIGKILL);
@@ -162,11 +167,14 @@ std::size_t check_folder(const fs::path& out, std::size_t cells) {
 TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave only complete files") {
   REQUIRE_MESSAGE(fs::exists(sluice_exe()), "sluice executable missing: " << sluice_exe().string());
   TempDir dir("crash");
-  // The seed scene, 40 fluid steps with a snapshot (and rewritten records and indices) after each.
+  // The seed scene, 40 fluid steps with a snapshot (and rewritten records and indices) after each,
+  // every particle tracked: the rewrites of trajectories.h5 grow to 6 MB and take a good share of
+  // the run, so that kills land in writes.
   std::string c = shipped_case("sudden_expansion");
   c = with_key(c, "run", "t_end", "4.0e-3");
   c = with_key(c, "run", "output_interval", "1.0e-4");
   c = with_key(c, "run", "collision_statistics", "true");
+  c = with_key(c, "trajectories", "random", "{ source = 2, count = 3000, seed = 3 }");
   const fs::path case_file = dir.path() / "case.toml";
   write_text(case_file, c);
   const std::size_t cells = 200 * 30;
@@ -174,9 +182,9 @@ TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave 
   // Delays spread over the run's length (a few seconds); which phase each lands in varies with
   // the machine, which the checks do not depend on.
   std::mt19937 gen(14);
-  std::uniform_int_distribution<int> ms(20, 3000);
+  std::uniform_int_distribution<int> ms(0, 2500);
   std::size_t killed = 0, snapshots = 0;
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 10; ++k) {
     const fs::path out = dir.path() / ("out_" + std::to_string(k));
     const auto delay = std::chrono::milliseconds(ms(gen));
     INFO("kill " << k << " after " << delay.count() << " ms");
@@ -190,5 +198,5 @@ TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave 
   CHECK(check_folder(full, cells) == 41);
   CHECK(fs::exists(full / "summary.json"));
   for (const auto& e : fs::directory_iterator(full)) CHECK(e.path().extension() != ".tmp");
-  MESSAGE(killed << " of 6 runs were killed while running; " << snapshots << " snapshots checked in them");
+  MESSAGE(killed << " of 10 runs were killed while running; " << snapshots << " snapshots checked in them");
 }
