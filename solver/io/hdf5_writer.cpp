@@ -19,8 +19,15 @@ void string_attribute(hid_t where, const char* name, const std::string& value) {
   check(H5Awrite(attr.get(), type.get(), value.c_str()), "write an attribute");
 }
 
+Handle untimed(hid_t property_class) {
+  Handle p(H5Pcreate(property_class), H5Pclose, "create a property list");
+  check(H5Pset_obj_track_times(p.get(), 0), "switch off the object time stamps");
+  return p;
+}
+
 Handle group(hid_t where, const char* name) {
-  return Handle(H5Gcreate2(where, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+  const Handle gcpl = untimed(H5P_GROUP_CREATE);
+  return Handle(H5Gcreate2(where, name, H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                 (std::string("create the group ") + name).c_str());
 }
 
@@ -30,7 +37,8 @@ Handle dataset(hid_t where, const char* name, hid_t file_type, hid_t mem_type, s
   hsize_t total = 1;
   for (const hsize_t d : dims) total *= d;
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, "create a dataspace");
-  Handle set(H5Dcreate2(where, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
+  const Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle set(H5Dcreate2(where, name, file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
              (std::string("create the dataset ") + name).c_str());
   if (total > 0) check(H5Dwrite(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write a dataset");
   if (units) string_attribute(set.get(), "units", units);

@@ -54,6 +54,11 @@ void scalar_attribute(hid_t where, const char* name, hid_t type, const T& value)
 /// A fixed-length, null-terminated string attribute (at least one byte long).
 void string_attribute(hid_t where, const char* name, const std::string& value);
 
+/// An object creation property list of `property_class` (H5P_GROUP_CREATE, H5P_DATASET_CREATE,
+/// H5P_FILE_CREATE for the root group) without modification-time stamps: a file's bytes then
+/// depend on its content only, so that two runs that compute the same write the same files.
+Handle untimed(hid_t property_class);
+
 /// A new group `name` in `where`.
 Handle group(hid_t where, const char* name);
 
@@ -78,7 +83,8 @@ void write_file(const std::filesystem::path& file, Write&& write) {
   try {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     {
-      Handle f(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create the file");
+      const Handle fcpl = untimed(H5P_FILE_CREATE);
+      Handle f(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose, "create the file");
       std::forward<Write>(write)(f.get());
       check(H5Fflush(f.get(), H5F_SCOPE_LOCAL), "flush the file");
     }

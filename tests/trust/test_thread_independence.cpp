@@ -1,6 +1,7 @@
 // Thread-count independence of whole runs: the same case run by the sluice executable on 1, 2, 3
 // and 4 threads writes the same bits into every output file (every dataset and attribute of every
-// HDF5 file, the XDMF indices, summary.json without its wall times and thread count). No
+// HDF5 file, and each HDF5 file byte for byte; the XDMF indices; case.toml; summary.json without
+// its wall times and thread count). No
 // tolerance: any reduction whose grouping follows the threads shows up as a differing bit.
 // Scenes: the seed scene (coupled four-way, 2D, k-epsilon, BiCGSTAB momentum and direct pressure
 // solves, trajectories) shortened to 12 fluid steps; a settling bed of 9000 spheres (above the
@@ -84,6 +85,7 @@ void check_thread_independence(const std::string& tag, const std::string& case_t
         REQUIRE(ok_b);
         CHECK(ca.size() > 3);
         CHECK(first_difference(ca, cb) == "");
+        CHECK(slurp(a) == slurp(b));   // the whole file, byte for byte (no time stamps in it)
       } else if (n == "summary.json") {
         CHECK(summary_without_timings(slurp(a)) == summary_without_timings(slurp(b)));
       } else {
