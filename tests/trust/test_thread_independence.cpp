@@ -8,7 +8,8 @@
 // collision engine's, the kick's and the deposition's thresholds for parallel sweeps) in a closed
 // box, dry (20 steps), and in water
 // (15 steps: coupled four-way in 3D on 5184 cells, above the multigrid's threshold for parallel
-// smoothing, CG + multigrid pressure solves).
+// smoothing, CG + multigrid pressure solves); and the seed scene's fluid alone (the fluid-only
+// loop, with time averages), 12 steps.
 // 3 and 4 threads on a 2-core machine oversubscribe it; the results must not care, and passive
 // waiting keeps the oversubscribed runs fast.
 #include <doctest/doctest.h>
@@ -52,7 +53,7 @@ std::string summary_without_timings(const std::string& json) {
 }
 
 /// Runs `case_text` on 1, 2, 3 and 4 threads and checks every output against the 1-thread run.
-void check_thread_independence(const std::string& tag, const std::string& case_text) {
+void check_thread_independence(const std::string& tag, const std::string& case_text, bool particles = true) {
   REQUIRE_MESSAGE(fs::exists(sluice_exe()), "sluice executable missing: " << sluice_exe().string());
   TempDir dir(tag);
   const fs::path case_file = dir.path() / "case.toml";
@@ -71,7 +72,7 @@ void check_thread_independence(const std::string& tag, const std::string& case_t
   // The scene must write what the comparison is about.
   CHECK(std::count_if(names.begin(), names.end(), [](const std::string& n) { return n.rfind("snapshot_", 0) == 0; }) >= 3);
   CHECK(std::find(names.begin(), names.end(), "summary.json") != names.end());
-  CHECK(std::find(names.begin(), names.end(), "collisions.h5") != names.end());
+  CHECK((std::find(names.begin(), names.end(), "collisions.h5") != names.end()) == particles);
   for (std::size_t k = 1; k < outs.size(); ++k) {
     INFO(tag << ": 1 thread against " << k + 1);
     CHECK(compared_files(outs[k]) == names);
@@ -150,4 +151,12 @@ TEST_CASE("threads: a dry settling bed of 9000 spheres writes the same bits on 1
 
 TEST_CASE("threads: a settling bed of 9000 spheres in water (four-way, 3D, multigrid) writes the same bits on 1, 2, 3 and 4 threads") {
   check_thread_independence("threads_bed_water", settling_bed(true));
+}
+
+TEST_CASE("threads: the seed scene's fluid alone, time-averaged, writes the same bits on 1, 2, 3 and 4 threads") {
+  std::string c = shipped_case("seed_fluid_only");
+  c = with_key(c, "run", "t_end", "1.2e-3");
+  c = with_key(c, "run", "output_interval", "4.0e-4");
+  c += "\n[fluid.average]\nstart = 4.0e-4\n";
+  check_thread_independence("threads_fluid", c, false);
 }
