@@ -39,10 +39,10 @@
 #include "solver/fluid/field_average.hpp"
 #include "solver/fluid/fluid_solver.hpp"
 #include "solver/io/case_params.hpp"
+#include "solver/io/provenance.hpp"
 #include "solver/particles/collision_engine.hpp"
 #include "solver/particles/domain.hpp"
 #include "solver/particles/kick.hpp"
-#include "solver/io/provenance.hpp"
 #include "solver/particles/particle_store.hpp"
 
 namespace sluice {
