@@ -530,6 +530,8 @@ class CollisionEngine {
   void solve_contacts(double t, double dt, DriftStats& st);
   /// Rebuilds cand_ for the given reach, carrying the impulses over by particle ids.
   void build_candidates(double reach, double skin);
+  /// The candidates' impulses of the last drift by particle ids, sorted by ids (the warm start).
+  void candidate_impulses(std::vector<WarmStart>& out) const;
   /// Whether (i, q) is a resting pair of two particles that are not awake (then it is no edge).
   [[nodiscard]] bool resting(std::uint32_t i, std::uint32_t q) const noexcept {
     if (rest_off_.empty() || awake_[i] == dstamp_ || awake_[q] == dstamp_) return false;

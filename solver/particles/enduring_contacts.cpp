@@ -57,24 +57,27 @@ bool key_less(std::uint64_t a1, std::uint64_t b1, std::uint64_t a2, std::uint64_
 
 }  // namespace
 
-void CollisionEngine::build_candidates(double reach, double skin) {
-  const std::uint32_t n = static_cast<std::uint32_t>(n_);
+void CollisionEngine::candidate_impulses(std::vector<WarmStart>& out) const {
   const std::uint32_t n_old = static_cast<std::uint32_t>(cand_ids_.size());
-  // The impulses of the old list by particle ids (the store may have changed between drifts).
-  warm_.clear();
+  out.clear();
   for (std::size_t k = 0; k < cand_.size(); ++k) {
     if (!(cand_acc_[k].n > 0.0)) continue;
     const Candidate& c = cand_[k];
     if (c.j >= n_old) {
-      warm_.push_back(WarmStart{cand_ids_[c.i], ~static_cast<std::uint64_t>(c.j - n_old), cand_acc_[k]});
+      out.push_back(WarmStart{cand_ids_[c.i], ~static_cast<std::uint64_t>(c.j - n_old), cand_acc_[k]});
     } else {
       const std::uint64_t a = cand_ids_[c.i], b = cand_ids_[c.j];
-      warm_.push_back(WarmStart{std::min(a, b), std::max(a, b), cand_acc_[k]});
+      out.push_back(WarmStart{std::min(a, b), std::max(a, b), cand_acc_[k]});
     }
   }
-  std::sort(warm_.begin(), warm_.end(),
-            [](const WarmStart& x, const WarmStart& y) { return key_less(x.a, x.b, y.a, y.b); });
+  std::sort(out.begin(), out.end(), [](const WarmStart& x, const WarmStart& y) { return key_less(x.a, x.b, y.a, y.b); });
+}
 
+void CollisionEngine::build_candidates(double reach, double skin) {
+  const std::uint32_t n = static_cast<std::uint32_t>(n_);
+  // The impulses of the old list by particle ids (the store may have changed between drifts);
+  // without an old list, warm_ is what a checkpoint restored (or empty).
+  if (!cand_.empty()) candidate_impulses(warm_);
   const double range = reach + skin;
   double rmax = 0.0;
   for (std::uint32_t i = 0; i < n; ++i) rmax = std::max(rmax, body_[i].r);
@@ -111,6 +114,7 @@ void CollisionEngine::build_candidates(double reach, double skin) {
     });
     if (it != warm_.end() && it->a == ka && it->b == kb) cand_acc_[k] = it->acc;
   }
+  warm_.clear();   // used once: later lists carry their own impulses
   cand_x_.resize(n_);
   for (std::uint32_t i = 0; i < n; ++i) cand_x_[i] = body_[i].x;
   cand_ids_.assign(ids_, ids_ + n_);
