@@ -1,15 +1,26 @@
 // The sluice executable.
 //
-//   sluice run CASE.toml [--threads N] [--output DIR] [--quiet]   run a case
+//   sluice run CASE.toml [--threads N] [--output DIR] [--quiet]
+//                        [--restart CHECKPOINT] [--max-wall-time SECONDS]   run a case
 //   sluice check CASE.toml                                        validate it and print the scene
 //   sluice --version
 //
-// Everything is validated (case file parsed, particles seeded, fluid solver built) before the
-// output folder is created, so a bad case writes nothing. Exit status: 0 success, 1 usage error,
-// 2 invalid case file (also a fluid grid the solver refuses), 3 the particles cannot be placed,
-// 4 an I/O or run-time failure. A usage error (an unknown command or option, a bad --threads, a
-// missing case file) is one line, "sluice: error: ...", and exit status 1.
+// Everything is validated (case file parsed, particles seeded, fluid solver built, a restart's
+// checkpoint read and matched to the case) before the output folder is created, so a bad case
+// writes nothing. Exit status: 0 success, 1 usage error, 2 invalid case file (also a fluid grid
+// the solver refuses, and a checkpoint that is unreadable, of another format version or written
+// by another case), 3 the particles cannot be placed, 4 an I/O or run-time failure, 5 stopped
+// early (SIGINT, SIGTERM or --max-wall-time) after the current step with a checkpoint written,
+// 130 stopped at once by a second SIGINT. A usage error (an unknown command or option, a bad
+// --threads, a missing case file) is one line, "sluice: error: ...", and exit status 1.
+//
+// Signals: the handlers only record the signal; the time loop polls it between steps. A second
+// SIGINT while a stop is pending ends the process at once (_exit): files that were complete stay
+// complete (the checkpoint and the XDMF indices are replaced by rename), the file being written
+// at that instant may be cut short.
 #include <charconv>
+#include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -24,16 +35,47 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include "solver/io/case_file.hpp"
+#include "solver/io/checkpoint.hpp"
 #include "solver/io/hdf5_snapshot.hpp"
 #include "solver/particles/seeding.hpp"
+#include "solver/restart.hpp"
 #include "solver/scene.hpp"
 #include "solver/stepper.hpp"
 
 namespace {
 
-enum Exit : int { ok = 0, usage = 1, bad_case = 2, bad_seeding = 3, failure = 4 };
+enum Exit : int { ok = 0, usage = 1, bad_case = 2, bad_seeding = 3, failure = 4, stopped = 5, interrupted = 130 };
+
+/// The signal that asked the run to stop (0: none); the time loop polls it between steps.
+volatile std::sig_atomic_t stop_signal = 0;
+
+extern "C" void on_stop_signal(int sig) {
+  if (sig == SIGINT && stop_signal != 0) _exit(interrupted);   // the second one: at once
+  stop_signal = sig;
+}
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+/// `--max-wall-time` text -> seconds (>= 0, finite), or the reason it is none.
+std::optional<double> parse_seconds(const std::string& text, std::string& why) {
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || !(v >= 0.0) || !std::isfinite(v)) {
+    why = fmt::format("--max-wall-time expects a number of seconds >= 0, got '{}'", text);
+    return std::nullopt;
+  }
+  return v;
+}
 
 /// Most threads `--threads` accepts: far above any machine sluice runs on, far below what would
 /// exhaust the system creating them.
@@ -96,12 +138,19 @@ int main(int argc, char** argv) {
   std::string threads_text;
   std::string output_dir;
   bool quiet = false;
+  std::string restart_file;
+  std::string max_wall_text;
   CLI::App* run = app.add_subcommand("run", "run a case");
   run->add_option("case", case_file, "case file (TOML)")->required();
   run->add_option("--threads", threads_text, "OpenMP threads, 1 to 1024 (default: OMP_NUM_THREADS or all cores)")
       ->type_name("N");
   run->add_option("--output", output_dir, "output folder (default: run.output_dir of the case)")->type_name("DIR");
   run->add_flag("--quiet", quiet, "no progress line and no summary on stdout");
+  run->add_option("--restart", restart_file, "continue from this checkpoint (a checkpoint.h5 of an earlier run of the case)")
+      ->type_name("CHECKPOINT");
+  run->add_option("--max-wall-time", max_wall_text,
+                  "stop after the first step that ends this long after the start, with a checkpoint (exit status 5)")
+      ->type_name("SECONDS");
 
   CLI::App* check = app.add_subcommand("check", "validate a case and print its scene");
   check->add_option("case", case_file, "case file (TOML)")->required();
@@ -120,12 +169,12 @@ int main(int argc, char** argv) {
     const CLI::App* sub = *run ? run : check;
     for (int i = 2; i < argc; ++i) {
       const std::string a = argv[i];
-      if (a == "--threads" || a == "--output") {
+      if (a == "--threads" || a == "--output" || a == "--restart" || a == "--max-wall-time") {
         ++i;
         continue;
       }
-      if (a.rfind("--threads=", 0) == 0 || a.rfind("--output=", 0) == 0 || a == "--quiet" || a == "-h" ||
-          a == "--help")
+      if (a.rfind("--threads=", 0) == 0 || a.rfind("--output=", 0) == 0 || a.rfind("--restart=", 0) == 0 ||
+          a.rfind("--max-wall-time=", 0) == 0 || a == "--quiet" || a == "-h" || a == "--help")
         continue;
       if (a.rfind('-', 0) == 0) {
         const bool near_threads = a.rfind("--thread", 0) == 0 || a == "-t" || a == "-j";
@@ -147,6 +196,18 @@ int main(int argc, char** argv) {
     if (!threads) return usage_error(why);
   }
   if (run->count("--output") > 0 && output_dir.empty()) return usage_error("--output expects a folder, got ''");
+  std::optional<double> max_wall_time;
+  if (run->count("--max-wall-time") > 0) {
+    std::string why;
+    max_wall_time = parse_seconds(max_wall_text, why);
+    if (!max_wall_time) return usage_error(why);
+  }
+  if (run->count("--restart") > 0) {
+    std::error_code ec;
+    if (restart_file.empty()) return usage_error("--restart expects a checkpoint file, got ''");
+    if (!std::filesystem::is_regular_file(restart_file, ec))
+      return usage_error(fmt::format("no checkpoint file '{}' (no such file)", restart_file));
+  }
   if (const std::string why = case_file_problem(case_file); !why.empty()) return usage_error(why);
 
   sluice::CaseParams params;
@@ -159,14 +220,43 @@ int main(int argc, char** argv) {
     return ok;
   }
 
+  std::optional<sluice::StateArchive> restart;
+  if (!restart_file.empty()) {
+    try {
+      restart = sluice::read_checkpoint(restart_file);
+      sluice::check_restart(*restart, scene, restart_file, case_file);
+    } catch (const sluice::CheckpointError& e) {
+      std::cerr << e.what() << '\n';
+      return bad_case;
+    }
+  }
+
   if (threads) omp_set_num_threads(*threads);
   sluice::RunOptions opt;
   opt.output_dir = std::filesystem::path(output_dir.empty() ? params.run.output_dir : output_dir);
   opt.progress = quiet ? nullptr : &std::cout;
+  opt.restart = restart ? &*restart : nullptr;
+  opt.stop_flag = &stop_signal;
+  opt.max_wall_time = max_wall_time;
+  install_stop_handlers();
   try {
     if (!quiet) std::cout << scene.describe() << fmt::format("output      {}\n", opt.output_dir->string());
+    if (!quiet && restart)
+      std::cout << fmt::format("restart     from {} at step {}, t = {} s\n", restart_file, restart->count("meta/step"),
+                               restart->scalar("meta/time"));
     const sluice::RunSummary sum = sluice::run_scene(scene, opt);
     if (!quiet) std::cout << sum.text();
+    if (!sum.stopped_early.empty()) {
+      const std::filesystem::path ck = *opt.output_dir / sluice::checkpoint_file_name;
+      std::cerr << fmt::format("sluice: stopped by {} after step {} (t = {} s); checkpoint written: {}\n"
+                               "continue with: sluice run {} --restart {}\n",
+                               sum.stopped_early, sum.steps, sum.t_end, ck.string(), case_file, ck.string());
+      return stopped;
+    }
+  } catch (const sluice::CheckpointError& e) {
+    // A checkpoint whose fingerprint matches but whose state does not (a damaged file).
+    std::cerr << fmt::format("{}: error: not a complete checkpoint of this case: {}\n", restart_file, e.what());
+    return bad_case;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << '\n';
     return failure;

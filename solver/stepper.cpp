@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <stdexcept>
+#include <string>
 
 #include <omp.h>
 
@@ -14,11 +16,13 @@
 
 #include "solver/fluid/field_average.hpp"
 #include "solver/fluid/reattachment.hpp"
+#include "solver/io/checkpoint.hpp"
 #include "solver/io/collision_statistics_writer.hpp"
 #include "solver/io/output_writer.hpp"
 #include "solver/io/trajectory_recorder.hpp"
 #include "solver/io/progress.hpp"
 #include "solver/particles/free_flight.hpp"
+#include "solver/restart.hpp"
 
 namespace sluice {
 
@@ -152,6 +156,14 @@ class RunRecords {
     if (collisions_) write_collision_statistics(dir / "collisions.h5", *collisions_, s);
     if (trajectories_) trajectories_->write(dir / "trajectories.h5");
   }
+  void save_state(StateArchive& a) const {
+    if (collisions_) collisions_->save_state(a);
+    if (trajectories_) trajectories_->save_state(a);
+  }
+  void load_state(const StateArchive& a) {
+    if (collisions_) collisions_->load_state(a);
+    if (trajectories_) trajectories_->load_state(a);
+  }
 
  private:
   std::uint64_t every_;
@@ -172,6 +184,10 @@ class SnapshotSchedule {
     while (static_cast<double>(next_) * interval_ <= t + tol_) ++next_;
     return true;
   }
+  /// A run continued at t: what due() would have skipped up to t.
+  void skip_to(double t) {
+    if (interval_ > 0.0) (void)due(t);
+  }
 
  private:
   double interval_, tol_;
@@ -190,6 +206,106 @@ class Phase {
   double& total_;
   std::chrono::steady_clock::time_point t0_;
 };
+
+/// When a run checkpoints and whether it is asked to stop (stepper.hpp).
+class RunControl {
+ public:
+  RunControl(const Scene& sc, const RunOptions& opt) : opt_(opt), schedule_(sc.run.checkpoint_interval, sc.run.dt) {}
+  /// Whether a checkpoint is due at the end of the step ending at t.
+  bool checkpoint_due(double t) { return schedule_.due(t); }
+  void skip_to(double t) { schedule_.skip_to(t); }
+  /// Why the run must stop after the step that just ended, `elapsed` [s] after its start (empty: go on).
+  [[nodiscard]] std::string stop_reason(double elapsed) const {
+    if (opt_.stop_flag && *opt_.stop_flag != 0) {
+      const int sig = *opt_.stop_flag;
+      return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : fmt::format("signal {}", sig);
+    }
+    if (opt_.max_wall_time && elapsed >= *opt_.max_wall_time) return "--max-wall-time";
+    return {};
+  }
+
+ private:
+  const RunOptions& opt_;
+  SnapshotSchedule schedule_;
+};
+
+// The summary's counters and timers in a checkpoint (timers included: a continued run reports
+// the wall time of all its parts).
+void save_summary(StateArchive& a, const RunSummary& s) {
+  a.put_u("summary/counts", std::vector<std::uint64_t>{s.steps, s.pp_collisions, s.wall_collisions, s.tc_elastic,
+                                                       s.restarts, s.contact_pairs, s.contact_walls, s.contact_sweeps,
+                                                       s.contact_sweeps_max, s.contact_events, s.drifts});
+  a.put("summary/values", std::vector<double>{s.max_overlap, s.wall_kick, s.wall_drift, s.wall_fluid, s.wall_output,
+                                              s.wall_total});
+}
+
+void load_summary(const StateArchive& a, RunSummary& s) {
+  const std::vector<std::uint64_t>& c = a.counts("summary/counts", 11);
+  s.steps = c[0];
+  s.pp_collisions = c[1];
+  s.wall_collisions = c[2];
+  s.tc_elastic = c[3];
+  s.restarts = c[4];
+  s.contact_pairs = c[5];
+  s.contact_walls = c[6];
+  s.contact_sweeps = c[7];
+  s.contact_sweeps_max = c[8];
+  s.contact_events = c[9];
+  s.drifts = c[10];
+  const std::vector<double>& v = a.doubles("summary/values", 6);
+  s.max_overlap = v[0];
+  s.wall_kick = v[1];
+  s.wall_drift = v[2];
+  s.wall_fluid = v[3];
+  s.wall_output = v[4];
+  s.wall_total = v[5];
+}
+
+/// The fluid totals and the last step's report (the summary's residuals come from it).
+void save_fluid_summary(StateArchive& a, const FluidRunSummary& f, const fluid::StepReport& rep) {
+  a.put_u("summary/fluid_counts",
+          std::vector<std::uint64_t>{f.unconverged_steps, f.outer_iterations, f.momentum_iterations, f.pressure_iterations,
+                                     f.turbulence_iterations, f.linear_solves_converged ? 1u : 0u, f.converged ? 1u : 0u});
+  a.put("summary/fluid_last_step",
+        std::vector<double>{rep.momentum_residual[0], rep.momentum_residual[1], rep.momentum_residual[2],
+                            rep.continuity_residual, rep.mass_imbalance, rep.turbulence_residual});
+}
+
+void load_fluid_summary(const StateArchive& a, FluidRunSummary& f, fluid::StepReport& rep) {
+  const std::vector<std::uint64_t>& c = a.counts("summary/fluid_counts", 7);
+  f.unconverged_steps = c[0];
+  f.outer_iterations = c[1];
+  f.momentum_iterations = c[2];
+  f.pressure_iterations = c[3];
+  f.turbulence_iterations = c[4];
+  f.linear_solves_converged = c[5] != 0;
+  f.converged = c[6] != 0;
+  const std::vector<double>& v = a.doubles("summary/fluid_last_step", 6);
+  rep.momentum_residual = {v[0], v[1], v[2]};
+  rep.continuity_residual = v[3];
+  rep.mass_imbalance = v[4];
+  rep.turbulence_residual = v[5];
+}
+
+void save_coupling_summary(StateArchive& a, const CouplingRunSummary& c, bool warned_floor) {
+  a.put_u("summary/coupling_counts", std::vector<std::uint64_t>{c.floored_steps, c.max_floored_cells, warned_floor ? 1u : 0u});
+  a.put("summary/coupling_values",
+        std::vector<double>{c.wall_coupling, c.min_alpha, c.to_fluid[0], c.to_fluid[1], c.to_fluid[2], c.to_particles[0],
+                            c.to_particles[1], c.to_particles[2], c.max_exchange_mismatch});
+}
+
+void load_coupling_summary(const StateArchive& a, CouplingRunSummary& c, bool& warned_floor) {
+  const std::vector<std::uint64_t>& n = a.counts("summary/coupling_counts", 3);
+  c.floored_steps = n[0];
+  c.max_floored_cells = static_cast<std::size_t>(n[1]);
+  warned_floor = n[2] != 0;
+  const std::vector<double>& v = a.doubles("summary/coupling_values", 9);
+  c.wall_coupling = v[0];
+  c.min_alpha = v[1];
+  c.to_fluid = {v[2], v[3], v[4]};
+  c.to_particles = {v[5], v[6], v[7]};
+  c.max_exchange_mismatch = v[8];
+}
 
 template <class Drag, class Integrator, class Drift>
 RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift_in,
@@ -214,14 +330,44 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     records.write(out->dir(), p);
   };
   ProgressLine progress(opt.progress, opt.progress_interval_s);
+  RunControl control(sc, opt);
+  double wall_before = 0.0;   // wall time of the runs before a restart [s]
+  const auto checkpoint = [&](double t, std::uint64_t step) {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    StateArchive a;
+    save_meta(a, sc, step, t);
+    save_particles(a, p);
+    if (sc.collisions) sc.collisions->save_state(a);
+    records.save_state(a);
+    out->save_state(a);
+    sum.wall_total = wall_before + progress.elapsed();
+    save_summary(a, sum);
+    write_checkpoint(out->dir() / checkpoint_file_name, a);
+  };
 
   SnapshotSchedule schedule(run.output_interval, run.dt);
   double t = 0.0;
   bool last_written = true;
-  records.start(t, p);
-  write(t, 0);
+  std::uint64_t first = 1;
+  if (opt.restart) {
+    const StateArchive& a = *opt.restart;
+    load_particles(a, p);
+    if (sc.collisions) sc.collisions->load_state(a);
+    records.load_state(a);
+    if (out) out->load_state(a);
+    load_summary(a, sum);
+    wall_before = sum.wall_total;
+    t = a.scalar("meta/time");
+    first = a.count("meta/step") + 1;
+    schedule.skip_to(t);
+    control.skip_to(t);
+  } else {
+    records.start(t, p);
+    write(t, 0);
+  }
 
-  for (std::uint64_t step = 1; step <= steps; ++step) {
+  for (std::uint64_t step = first; step <= steps; ++step) {
     // t from the step index, not accumulated, so that long runs do not drift off t_end.
     const double t_next = std::min(run.t_end, static_cast<double>(step) * run.dt);
     const double h = t_next - t;
@@ -248,13 +394,28 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     last_written = schedule.due(t);
     if (last_written) write(t, step);
     progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, std::nullopt});
+    if (step == steps) break;
+    sum.stopped_early = control.stop_reason(progress.elapsed());
+    if (!sum.stopped_early.empty()) break;
+    if (control.checkpoint_due(t)) {
+      check_finite(p, step, t);
+      checkpoint(t, step);
+    }
   }
   check_finite(p, sum.steps, t);
-  if (!last_written) write(t, steps);
+  if (!sum.stopped_early.empty()) {
+    if (out) {
+      Phase timer(sum.wall_output);
+      records.write(out->dir(), p);
+    }
+  } else if (!last_written) {
+    write(t, steps);
+  }
+  checkpoint(t, sum.steps);
 
   sum.t_end = t;
   sum.snapshots = out ? out->snapshots() : 0;
-  sum.wall_total = progress.elapsed();
+  sum.wall_total = wall_before + progress.elapsed();
   if (out) sum.write(out->dir());
   return sum;
 }
@@ -348,13 +509,43 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
   ProgressLine progress(opt.progress, opt.progress_interval_s);
   SnapshotSchedule schedule(run.output_interval, run.dt);
   fs.reset_phase_times();
+  RunControl control(sc, opt);
+  double wall_before = 0.0;   // wall time of the runs before a restart [s]
+  fluid::StepReport rep;
+  const auto checkpoint = [&](double t, std::uint64_t step) {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    StateArchive a;
+    save_meta(a, sc, step, t);
+    fs.save_state(a);
+    if (average) average->save_state(a);
+    out->save_state(a);
+    sum.wall_total = wall_before + progress.elapsed();
+    save_summary(a, sum);
+    save_fluid_summary(a, fsum, rep);
+    write_checkpoint(out->dir() / checkpoint_file_name, a);
+  };
 
   double t = 0.0;
   bool last_written = true;
-  if (average) average->sample(fs, 0);
-  write(t, 0);
-  fluid::StepReport rep;
-  for (std::uint64_t step = 1; step <= steps; ++step) {
+  std::uint64_t first = 1;
+  if (opt.restart) {
+    const StateArchive& a = *opt.restart;
+    fs.load_state(a);
+    if (average) average->load_state(a);
+    if (out) out->load_state(a);
+    load_summary(a, sum);
+    load_fluid_summary(a, fsum, rep);
+    wall_before = sum.wall_total;
+    t = a.scalar("meta/time");
+    first = a.count("meta/step") + 1;
+    schedule.skip_to(t);
+    control.skip_to(t);
+  } else {
+    if (average) average->sample(fs, 0);
+    write(t, 0);
+  }
+  for (std::uint64_t step = first; step <= steps && !fsum.converged; ++step) {
     bool converged = false;
     {
       Phase timer(sum.wall_fluid);
@@ -376,15 +567,20 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
       fsum.converged = true;
       break;
     }
+    if (step == steps) break;
+    sum.stopped_early = control.stop_reason(progress.elapsed());
+    if (!sum.stopped_early.empty()) break;
+    if (control.checkpoint_due(t)) checkpoint(t, step);
   }
-  if (!last_written) write(t, sum.steps);
+  if (sum.stopped_early.empty() && !last_written) write(t, sum.steps);
+  checkpoint(t, sum.steps);
 
   finish_fluid_summary(fsum, fs, rep);
   finish_average(fsum, fs, average);
   sum.fluid = fsum;
   sum.t_end = t;
   sum.snapshots = out ? out->snapshots() : 0;
-  sum.wall_total = progress.elapsed();
+  sum.wall_total = wall_before + progress.elapsed();
   if (out) sum.write(out->dir());
   return sum;
 }
@@ -449,18 +645,62 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     }
   };
 
-  double t = 0.0;
-  {
-    Phase timer(csum.wall_coupling);
-    note_exchange(cp.initialise(fs, p), 0);
-  }
-  bool last_written = true;
-  records.start(t, p);
-  if (average) average->sample(fs, 0);   // after initialise: alpha_f of the particles at t = 0
-  write(t, 0);
+  RunControl control(sc, opt);
+  double wall_before = 0.0;   // wall time of the runs before a restart [s]
   fluid::StepReport rep;
+  const auto checkpoint = [&](double t, std::uint64_t step) {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    StateArchive a;
+    save_meta(a, sc, step, t);
+    save_particles(a, p);
+    if (sc.collisions) sc.collisions->save_state(a);
+    fs.save_state(a);
+    cp.save_state(a);
+    records.save_state(a);
+    if (average) average->save_state(a);
+    out->save_state(a);
+    sum.wall_total = wall_before + progress.elapsed();
+    save_summary(a, sum);
+    save_fluid_summary(a, fsum, rep);
+    save_coupling_summary(a, csum, warned_floor);
+    write_checkpoint(out->dir() / checkpoint_file_name, a);
+  };
+
+  double t = 0.0;
+  bool last_written = true;
+  std::uint64_t first = 1;
+  if (opt.restart) {
+    const StateArchive& a = *opt.restart;
+    load_particles(a, p);
+    if (sc.collisions) sc.collisions->load_state(a);
+    fs.load_state(a);
+    cp.load_state(a);
+    records.load_state(a);
+    if (average) average->load_state(a);
+    if (out) out->load_state(a);
+    load_summary(a, sum);
+    load_fluid_summary(a, fsum, rep);
+    load_coupling_summary(a, csum, warned_floor);
+    wall_before = sum.wall_total;
+    t = a.scalar("meta/time");
+    first = a.count("meta/step") + 1;
+    schedule.skip_to(t);
+    control.skip_to(t);
+    // The weights and the pressure-gradient acceleration, as the last step's final gather left them.
+    Phase timer(csum.wall_coupling);
+    cp.gather(fs, p);
+  } else {
+    {
+      Phase timer(csum.wall_coupling);
+      note_exchange(cp.initialise(fs, p), 0);
+    }
+    records.start(t, p);
+    if (average) average->sample(fs, 0);   // after initialise: alpha_f of the particles at t = 0
+    write(t, 0);
+  }
   const double h = run.dt / sub;
-  for (std::uint64_t step = 1; step <= steps; ++step) {
+  for (std::uint64_t step = first; step <= steps; ++step) {
     cp.begin_step(fs, p);
     for (int k = 0; k < sub; ++k) {
       {
@@ -520,9 +760,24 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     if (last_written) write(t, step);
     progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, fluid_progress(fs, rep)},
                     step == steps);
+    if (step == steps) break;
+    sum.stopped_early = control.stop_reason(progress.elapsed());
+    if (!sum.stopped_early.empty()) break;
+    if (control.checkpoint_due(t)) {
+      check_finite(p, step, t);
+      checkpoint(t, step);
+    }
   }
   check_finite(p, sum.steps, t);
-  if (!last_written) write(t, sum.steps);
+  if (!sum.stopped_early.empty()) {
+    if (out) {
+      Phase timer(sum.wall_output);
+      records.write(out->dir(), p);
+    }
+  } else if (!last_written) {
+    write(t, sum.steps);
+  }
+  checkpoint(t, sum.steps);
 
   finish_fluid_summary(fsum, fs, rep);
   finish_average(fsum, fs, average);
@@ -531,7 +786,7 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
   sum.coupling = csum;
   sum.t_end = t;
   sum.snapshots = out ? out->snapshots() : 0;
-  sum.wall_total = progress.elapsed();
+  sum.wall_total = wall_before + progress.elapsed();
   if (out) sum.write(out->dir());
   return sum;
 }

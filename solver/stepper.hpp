@@ -16,8 +16,14 @@
 //   drift) -> deposit alpha_f and the drag reaction -> SIMPLEC fluid step -> implicit-drag
 //   correction of the particles (solver/coupling/coupler.hpp).
 // Snapshots: at t = 0, whenever t reaches a multiple of run.output_interval, and at the end.
+// Checkpoints (checkpoint.h5 in the output folder): whenever t reaches a multiple of
+// run.checkpoint_interval, at the end, and when the run is asked to stop (stop_flag,
+// max_wall_time): then it finishes the current step, writes the checkpoint and the records,
+// and returns early (RunSummary::stopped_early). A run given a checkpoint continues from it and
+// writes what the uninterrupted run would have written from there on, bit for bit.
 #pragma once
 
+#include <csignal>
 #include <filesystem>
 #include <optional>
 #include <ostream>
@@ -27,15 +33,24 @@
 
 namespace sluice {
 
+struct StateArchive;
+
 struct RunOptions {
   /// Output folder; nullopt runs without writing anything (tests, benchmarks).
   std::optional<std::filesystem::path> output_dir;
   std::ostream* progress = nullptr;   ///< where the progress line goes; nullptr = quiet
   double progress_interval_s = 1.5;   ///< wall time between progress lines [s]
+  /// Continue from this checkpoint (checked against the scene by check_restart); null: from t = 0.
+  const StateArchive* restart = nullptr;
+  /// Polled between steps: non-zero (a signal number, set by a handler) stops the run after the
+  /// current step, with a checkpoint. Null: never.
+  const volatile std::sig_atomic_t* stop_flag = nullptr;
+  /// Stop the same way after the first step that ends at least this long after the start [s].
+  std::optional<double> max_wall_time;
 };
 
-/// Runs the scene from t = 0 to run.t_end (a steady fluid: until converged, at most to t_end).
-/// Throws OutputError on an I/O failure.
+/// Runs the scene from t = 0 (or the checkpoint's time) to run.t_end (a steady fluid: until
+/// converged, at most to t_end), or until asked to stop. Throws OutputError on an I/O failure.
 RunSummary run_scene(Scene& scene, const RunOptions& options);
 
 }  // namespace sluice

@@ -69,6 +69,10 @@
 #include "solver/particles/kick.hpp"
 #include "solver/particles/particle_store.hpp"
 
+namespace sluice {
+struct StateArchive;
+}
+
 namespace sluice::coupling {
 
 /// What the exchange did over one fluid step.
@@ -124,6 +128,12 @@ class Coupler {
   [[nodiscard]] std::size_t bytes() const noexcept;
   /// Names of the arrays allocated (for the "off costs nothing" checks).
   [[nodiscard]] std::vector<std::string> array_names() const;
+
+  /// What the next fluid step depends on (the previous drag, the drag share, the
+  /// pressure-gradient acceleration) into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   void resize(std::size_t n);

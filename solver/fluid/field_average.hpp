@@ -21,6 +21,10 @@
 
 #include "solver/fluid/fields.hpp"
 
+namespace sluice {
+struct StateArchive;
+}
+
 namespace sluice::fluid {
 
 class FluidSolver;
@@ -56,6 +60,10 @@ class FieldAverage {
   void mean(AveragedField f, CellArray& out) const;
   /// The mean velocity, the solver's u layout (components beyond dim empty).
   [[nodiscard]] std::array<CellArray, 3> mean_velocity() const;
+  /// The sums so far into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   /// The solver's arrays of the averaged fields, in slot order.

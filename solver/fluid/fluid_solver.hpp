@@ -31,6 +31,10 @@
 #include "solver/fluid/topology.hpp"
 #include "solver/fluid/turbulence.hpp"
 
+namespace sluice {
+struct StateArchive;
+}
+
 namespace sluice::fluid {
 
 /// What one time step did (printing happens elsewhere).
@@ -89,6 +93,12 @@ class FluidSolver {
 
   /// Global mass balance of the last step: sum over fluid cells of the imbalance [kg/s].
   [[nodiscard]] double net_mass_imbalance() const;
+
+  /// The fields of the current and previous steps, the turbulence, the drive force, the
+  /// step count (BDF2 history) and the phase times into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   template <class Scheme, class Turb>

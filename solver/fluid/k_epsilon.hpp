@@ -34,6 +34,10 @@
 #include "solver/fluid/linear_solver.hpp"
 #include "solver/fluid/stencil_matrix.hpp"
 
+namespace sluice {
+struct StateArchive;
+}
+
 namespace sluice::fluid {
 
 struct TurbulenceReport {
@@ -69,6 +73,10 @@ class KEpsilon {
   void begin_step();
   void refresh_eddy_viscosity();
   [[nodiscard]] const KEpsilonConstants& constants() const noexcept { return consts_; }
+  /// k, epsilon, mu_t and the old levels into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   /// Fills the matrix and b_ of equation eq (0: k, 1: eps) for every cell, convection by Scheme.

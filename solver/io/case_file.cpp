@@ -375,6 +375,7 @@ Loc read_run(Table& t, RunParams& run, bool& collision_statistics) {
   if (auto v = t.required_number("t_end", positive)) run.t_end = *v;
   if (auto v = t.required_number("dt", positive)) run.dt = *v;
   run.output_interval = t.number("output_interval", run.output_interval, non_negative);
+  run.checkpoint_interval = t.number("checkpoint_interval", run.checkpoint_interval, positive);
   if (auto s = t.string("output_dir")) run.output_dir = *s;
   if (auto v = t.integer("seed", 0, std::numeric_limits<std::int64_t>::max())) run.seed = static_cast<std::uint64_t>(*v);
   if (auto b = t.boolean("collision_statistics")) collision_statistics = *b;

@@ -28,6 +28,7 @@ struct RunParams {
   double t_end = 0.0;               ///< end time [s] (required, > 0)
   double dt = 0.0;                  ///< time step [s] (required, > 0)
   double output_interval = 0.0;     ///< simulated time between snapshots [s]; 0 = first and last only
+  double checkpoint_interval = 0.0; ///< simulated time between checkpoints [s]; 0 = only at the end (and on a stop)
   std::string output_dir;           ///< output folder (relative to the working directory); "" = out/<name>
   std::uint64_t seed = 1;           ///< default seed of the random init sources
 };

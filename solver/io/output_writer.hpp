@@ -15,6 +15,8 @@
 
 namespace sluice {
 
+struct StateArchive;
+
 class OutputWriter {
  public:
   /// Creates `dir` (and its parents). `fluid`: the solver whose fields the snapshots will hold
@@ -34,6 +36,10 @@ class OutputWriter {
   [[nodiscard]] const XdmfIndex& index() const noexcept { return index_; }
   /// fluid.xmf's content; absent without a fluid solver.
   [[nodiscard]] const std::optional<FluidXdmfIndex>& fluid_index() const noexcept { return fluid_index_; }
+  /// The snapshot count and the indices' entries into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   std::filesystem::path dir_;

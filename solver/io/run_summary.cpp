@@ -18,6 +18,7 @@ std::string RunSummary::text() const {
   const auto share = [&](double w) { return wall_total > 0.0 ? 100.0 * w / wall_total : 0.0; };
   std::string s = fmt::format("summary of {}: {} particles, {} steps of {} s to t = {} s, {} thread(s)\n", case_name,
                               particles, steps, dt, t_end, threads);
+  if (!stopped_early.empty()) s += fmt::format("  stopped early ({}) with a checkpoint: not at run.t_end\n", stopped_early);
   if (particles > 0 || !fluid) {
     s += fmt::format("  wall time  total {:.3f} s: kick {:.3f} s ({:.0f} %), drift {:.3f} s ({:.0f} %), output {:.3f} s ({:.0f} %)\n",
                      wall_total, wall_kick, share(wall_kick), wall_drift, share(wall_drift), wall_output,
@@ -146,11 +147,12 @@ std::string RunSummary::json() const {
       "  \"collisions\": {{\"particle_particle\": {}, \"wall\": {}, \"tc_elastic\": {}}},\n"
       "  \"enduring_contacts\": {{\"mean_pair_contacts\": {:.6g}, \"mean_wall_contacts\": {:.6g}, "
       "\"mean_sweeps\": {:.6g}, \"max_sweeps\": {}, \"slow_events\": {}}},\n"
-      "  \"restarts\": {},\n  \"max_overlap\": {:.6g}{}{}\n}}\n",
+      "  \"restarts\": {},\n  \"max_overlap\": {:.6g},\n  \"stopped_early\": {}{}{}\n}}\n",
       output_format_version, SLUICE_VERSION, name, particles, steps, t_end, dt, threads, snapshots, wall_total,
       wall_kick, wall_drift, wall_fluid, wall_output, particle_steps_per_s(), pp_collisions, wall_collisions,
       tc_elastic, mean(contact_pairs), mean(contact_walls), mean(contact_sweeps), contact_sweeps_max, contact_events,
-      restarts, max_overlap, fluid_json, coupling_json);
+      restarts, max_overlap, stopped_early.empty() ? std::string("null") : fmt::format("\"{}\"", stopped_early),
+      fluid_json, coupling_json);
 }
 
 void RunSummary::write(const std::filesystem::path& dir) const {

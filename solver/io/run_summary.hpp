@@ -79,6 +79,9 @@ struct RunSummary {
   std::optional<FluidRunSummary> fluid;   ///< only with a solved fluid
   std::optional<CouplingRunSummary> coupling;   ///< only with particles and a solved fluid
   int substeps = 1;                  ///< particle steps per step (coupled scenes)
+  /// Why the run stopped before run.t_end with a checkpoint (SIGINT, SIGTERM, --max-wall-time);
+  /// empty: it ran to the end.
+  std::string stopped_early;
 
   /// particles * steps * substeps / (kick + drift wall time) [1/s]; 0 for an empty run.
   [[nodiscard]] double particle_steps_per_s() const noexcept;

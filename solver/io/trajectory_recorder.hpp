@@ -31,6 +31,8 @@ namespace sluice {
 /// Format version of trajectories.h5 (root attribute format_version).
 inline constexpr int trajectory_format_version = 1;
 
+struct StateArchive;
+
 class TrajectoryRecorder {
  public:
   /// Tracks these ids (each at most once, else std::invalid_argument); none is allowed.
@@ -52,6 +54,11 @@ class TrajectoryRecorder {
   [[nodiscard]] Vec3d velocity(std::size_t m, std::size_t k) const noexcept { return at(vel_, m, k); }
   /// Reserves room for this many samples.
   void reserve(std::size_t samples);
+
+  /// The samples so far into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   [[nodiscard]] Vec3d at(const std::vector<double>& v, std::size_t m, std::size_t k) const noexcept {

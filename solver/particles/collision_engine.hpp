@@ -241,6 +241,8 @@ struct WallPlane {
   collision::Material mat{};
 };
 
+struct StateArchive;
+
 class CollisionEngine {
  public:
   CollisionEngine(const Domain& domain, CollisionParams params);
@@ -289,6 +291,12 @@ class CollisionEngine {
   /// Reorders the store (and the engine's per-particle state) by cell of a grid with edge about
   /// the largest diameter, for memory locality. Explicit on purpose: it changes the store order.
   void sort_by_cell(ParticleStore& store);
+
+  /// What the next drifts depend on (TC clocks, the enduring contacts' warm start, the learnt
+  /// boost) into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   // What the predictions and the O(N) sweeps read, one cache line per particle; the spin and

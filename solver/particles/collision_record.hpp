@@ -71,6 +71,8 @@ struct PairImpact {
 /// Collects the impacts of a run. A drift (CollisionEngine::drift, free_flight) that is given a
 /// recorder calls begin_drift() serially, appends from its threads into their own stages, and
 /// calls finish_drift() serially at its end. Users read the sequences after any drift.
+struct StateArchive;
+
 class CollisionRecorder {
  public:
   /// rho_p: particle density [kg/m^3], the mass of free_flight's wall records (the engine uses
@@ -104,6 +106,11 @@ class CollisionRecorder {
   }
   /// Forgets every record and count (keeps the capacity).
   void clear();
+
+  /// Every record and count into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a) const;
+  void load_state(const StateArchive& a);
 
  private:
   struct Stage {

@@ -1,0 +1,193 @@
+// Restart: see restart.hpp.
+#include "solver/restart.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+
+#include <fmt/format.h>
+
+namespace sluice {
+
+namespace {
+
+const char* axis_name[3] = {"x", "y", "z"};
+
+/// FNV-1a over 64-bit words (a fingerprint of arrays too long to list).
+class Hash {
+ public:
+  void add(std::uint64_t w) noexcept {
+    for (int b = 0; b < 8; ++b) {
+      h_ ^= (w >> (8 * b)) & 0xffu;
+      h_ *= 0x100000001b3ull;
+    }
+  }
+  void add(double x) noexcept { add(std::bit_cast<std::uint64_t>(x)); }
+  [[nodiscard]] std::string text() const { return fmt::format("{:016x}", h_); }
+
+ private:
+  std::uint64_t h_ = 0xcbf29ce484222325ull;
+};
+
+const char* loop_kind(const Scene& sc) {
+  if (sc.coupled()) return "particles with a solved fluid";
+  if (sc.has_fluid_solver()) return "a solved fluid without particles";
+  return "particles without a solved fluid";
+}
+
+}  // namespace
+
+void save_particles(StateArchive& a, const ParticleStore& s) {
+  a.put_u("particles/id", s.id);
+  for (int k = 0; k < 3; ++k) {
+    a.put(fmt::format("particles/position_{}", axis_name[k]), s.x[k]);
+    a.put(fmt::format("particles/velocity_{}", axis_name[k]), s.u[k]);
+    if (s.fields().omega) a.put(fmt::format("particles/angular_velocity_{}", axis_name[k]), s.omega[k]);
+    if (s.fields().fluid_at_p) a.put(fmt::format("particles/fluid_velocity_{}", axis_name[k]), s.u_f[k]);
+  }
+  a.put("particles/diameter", s.d);
+  if (s.fields().fluid_at_p) a.put("particles/alpha_f", s.alpha_f);
+}
+
+void load_particles(const StateArchive& a, ParticleStore& s) {
+  const std::size_t n = a.counts("particles/id").size();
+  s.resize(n);
+  a.get("particles/id", s.id, n);
+  for (int k = 0; k < 3; ++k) {
+    a.get(fmt::format("particles/position_{}", axis_name[k]), s.x[k], n);
+    a.get(fmt::format("particles/velocity_{}", axis_name[k]), s.u[k], n);
+    if (s.fields().omega) a.get(fmt::format("particles/angular_velocity_{}", axis_name[k]), s.omega[k], n);
+    if (s.fields().fluid_at_p) {
+      // Out-of-plane components are empty until the first gather.
+      const std::string name = fmt::format("particles/fluid_velocity_{}", axis_name[k]);
+      a.get(name, s.u_f[k]);
+      if (!s.u_f[k].empty() && s.u_f[k].size() != n) a.get(name, s.u_f[k], n);
+    }
+  }
+  a.get("particles/diameter", s.d, n);
+  if (s.fields().fluid_at_p) a.get("particles/alpha_f", s.alpha_f, n);
+}
+
+std::vector<std::pair<std::string, std::string>> case_fingerprint(const Scene& sc) {
+  std::vector<std::pair<std::string, std::string>> f;
+  f.emplace_back("time loop", loop_kind(sc));
+  f.emplace_back("run.dt", fmt::format("{} s", sc.run.dt));
+  const ParticleStore& p = sc.particles;
+  f.emplace_back("particles", fmt::format("{}", p.size()));
+  std::string fields = "position, velocity, diameter";
+  if (p.fields().omega) fields += ", angular velocity";
+  if (p.fields().fluid_at_p) fields += ", fluid at the particle";
+  f.emplace_back("particle fields", fields);
+  {
+    std::vector<std::pair<std::uint64_t, double>> idd(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) idd[i] = {p.id[i], p.d[i]};
+    std::sort(idd.begin(), idd.end());
+    Hash h;
+    for (const auto& [id, d] : idd) {
+      h.add(id);
+      h.add(d);
+    }
+    f.emplace_back("particle ids and diameters (hash)", h.text());
+  }
+  const char* drag[] = {"none", "stokes", "schiller_naumann", "di_felice"};
+  f.emplace_back("drag law", drag[sc.drag.index()]);
+  const char* integ[] = {"exponential", "explicit_euler"};
+  f.emplace_back("particle integrator", integ[sc.integrator.index()]);
+  f.emplace_back("buoyancy", sc.buoyancy ? "on" : "off");
+  f.emplace_back("collisions", sc.collisions ? "on" : "off");
+  if (sc.collisions)
+    f.emplace_back("enduring contacts", sc.collisions->params().contact_speed > 0.0 ? "on" : "off");
+  if (sc.fluid_solver) {
+    const fluid::FluidSolver& fs = *sc.fluid_solver;
+    const fluid::Grid& g = fs.grid();
+    f.emplace_back("fluid grid", fmt::format("{}D, {} x {} x {} cells", g.dim(), g.n(0), g.n(1), g.n(2)));
+    Hash h;
+    for (int d = 0; d < 3; ++d)
+      for (int i = 0; i <= g.n(d); ++i) h.add(g.face(d, i));
+    for (int c = 0; c < g.cells(); ++c) h.add(static_cast<std::uint64_t>(fs.topology().solid(c)));
+    f.emplace_back("fluid grid faces and solid cells (hash)", h.text());
+    const fluid::FluidParams& fp = fs.params();
+    f.emplace_back("fluid algorithm", fp.algorithm == fluid::Algorithm::piso ? "piso" : "simplec");
+    f.emplace_back("fluid time scheme", fp.steady ? "steady" : fp.time_scheme == fluid::TimeScheme::bdf2 ? "bdf2" : "euler");
+    f.emplace_back("turbulence", fp.turbulence == fluid::TurbulenceModel::k_epsilon ? "k_epsilon" : "laminar");
+    f.emplace_back("fluid time average",
+                   sc.average ? fmt::format("[{}, {}] s", sc.average->start, sc.average->end) : std::string("off"));
+  }
+  if (sc.coupler) {
+    const CouplingParams& cp = sc.coupler->params();
+    f.emplace_back("coupling.mode", cp.mode == CouplingMode::one_way   ? "one_way"
+                                    : cp.mode == CouplingMode::two_way ? "two_way"
+                                                                       : "four_way");
+    f.emplace_back("coupling.substeps", fmt::format("{}", cp.substeps));
+    f.emplace_back("coupling.semi_implicit", cp.semi_implicit ? "true" : "false");
+    f.emplace_back("coupling: implicit pressure drag", sc.coupler->pressure_drag() ? "on" : "off");
+  }
+  if (p.size() > 0) {
+    f.emplace_back("run.collision_statistics", sc.collision_statistics ? "true" : "false");
+    Hash h;
+    for (const std::uint64_t id : sc.tracked_ids) h.add(id);
+    f.emplace_back("tracked particles",
+                   sc.tracked_ids.empty() ? std::string("none")
+                                          : fmt::format("{} (hash {}), every {} steps", sc.tracked_ids.size(), h.text(),
+                                                        sc.track_every));
+  }
+  return f;
+}
+
+void save_meta(StateArchive& a, const Scene& sc, std::uint64_t step, double t) {
+  a.put_u("meta/step", step);
+  a.put("meta/time", t);
+  a.put_text("meta/case_name", sc.name);
+  std::string what, value;
+  for (const auto& [k, v] : case_fingerprint(sc)) {
+    what.append(k).push_back('\n');
+    value.append(v).push_back('\n');
+  }
+  a.put_text("meta/fingerprint_items", what);
+  a.put_text("meta/fingerprint_values", value);
+}
+
+void check_restart(const StateArchive& a, const Scene& sc, const std::string& file, const std::string& case_file) {
+  const auto lines = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::size_t b = 0;
+    for (std::size_t e; (e = s.find('\n', b)) != std::string::npos; b = e + 1) v.push_back(s.substr(b, e - b));
+    return v;
+  };
+  std::vector<std::string> items, values;
+  try {
+    items = lines(a.string("meta/fingerprint_items"));
+    values = lines(a.string("meta/fingerprint_values"));
+    (void)a.count("meta/step");
+    (void)a.scalar("meta/time");
+  } catch (const CheckpointError& e) {
+    throw CheckpointError(fmt::format("{}: error: not a complete checkpoint ({})", file, e.what()));
+  }
+  std::vector<std::string> diffs;
+  const auto now = case_fingerprint(sc);
+  for (const auto& [k, v] : now) {
+    const auto it = std::find(items.begin(), items.end(), k);
+    if (it == items.end()) {
+      diffs.push_back(fmt::format("  {}: absent from the checkpoint, {} in the case", k, v));
+      continue;
+    }
+    const std::size_t i = static_cast<std::size_t>(it - items.begin());
+    const std::string& old = i < values.size() ? values[i] : std::string();
+    if (old != v) diffs.push_back(fmt::format("  {}: {} in the checkpoint, {} in the case", k, old, v));
+  }
+  for (std::size_t i = 0; i < items.size(); ++i)
+    if (std::none_of(now.begin(), now.end(), [&](const auto& kv) { return kv.first == items[i]; }))
+      diffs.push_back(fmt::format("  {}: {} in the checkpoint, absent from the case", items[i],
+                                  i < values.size() ? values[i] : std::string()));
+  if (!diffs.empty()) {
+    std::string msg = fmt::format("{}: error: the checkpoint was written by a case that differs from {}:", file, case_file);
+    for (const std::string& d : diffs) msg.append("\n").append(d);
+    throw CheckpointError(msg);
+  }
+  const double t = a.scalar("meta/time");
+  if (t > sc.run.t_end)
+    throw CheckpointError(fmt::format("{}: error: the checkpoint is at t = {} s, past run.t_end = {} s of {}", file, t,
+                                      sc.run.t_end, case_file));
+}
+
+}  // namespace sluice
