@@ -167,6 +167,44 @@ random_speed = 0.05
 random = { source = 1, count = 5 }
 )";
 
+// A solved fluid alone: turbulent (k-epsilon) PISO with BDF2 and a time average.
+const char* fluid_case = R"(format = 1
+name = "restart_fluid"
+[run]
+t_end = 0.002
+dt = 1.0e-4
+output_interval = 0.0005
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [0.04, 0.012, 4.0e-4]
+planar = true
+[gravity]
+acceleration = [0.0, -9.81, 0.0]
+[fluid]
+density = 1000.0
+viscosity = 1.005e-3
+[fluid.solver]
+convection = "quick"
+algorithm = "piso"
+time_scheme = "bdf2"
+[fluid.turbulence]
+model = "k_epsilon"
+convection = "van_leer"
+initial_k = 1e-4
+initial_epsilon = 1e-3
+[fluid.average]
+start = 0.0005
+[fluid.grid.x]
+n = 20
+[fluid.grid.y]
+n = 6
+[fluid.boundary]
+x_lo = { kind = "inlet", profile = "uniform", u_ref = 1.0, intensity = 0.05, length_scale = 0.002 }
+x_hi = { kind = "pressure_outlet", pressure = 0.0 }
+y_lo = { kind = "wall" }
+y_hi = { kind = "symmetry" }
+)";
+
 /// An uninterrupted run into `a`; then into `b` a run stopped after its first step and continued
 /// with a stop after each of the next two steps, then to the end: the same outputs.
 void check_stop_and_restart(const char* text, const std::string& tag) {
@@ -201,6 +239,10 @@ TEST_CASE("restart: a coupled four-way run stopped and continued equals the unin
 
 TEST_CASE("restart: a particle-only run with enduring contacts stopped and continued equals the uninterrupted run") {
   check_stop_and_restart(particle_case, "restart_particles");
+}
+
+TEST_CASE("restart: a turbulent fluid-only run stopped and continued equals the uninterrupted run bitwise") {
+  check_stop_and_restart(fluid_case, "restart_fluid");
 }
 
 TEST_CASE("restart: a run continued past its t_end into another folder ends as a run straight to the later t_end") {
