@@ -68,10 +68,13 @@ void CollisionEngine::load_state(const StateArchive& a) {
 }
 
 // --- CollisionRecorder: every record of the run so far and the per-id counts.
-void CollisionRecorder::save_state(StateArchive& a) const {
+void CollisionRecorder::save_state(StateArchive& a, std::size_t walls, std::size_t pairs) const {
+  walls = std::min(walls, wall_.size());
+  pairs = std::min(pairs, pair_.size());
   std::vector<double> wf;
   std::vector<std::uint64_t> wid, wside;
-  for (const records::WallImpact& w : wall_) {
+  for (std::size_t k = 0; k < walls; ++k) {
+    const records::WallImpact& w = wall_[k];
     wf.insert(wf.end(), {w.t, w.x.x, w.x.y, w.x.z, w.v_n, w.v_t, w.angle, w.mass});
     wid.push_back(w.id);
     wside.push_back(static_cast<std::uint64_t>(w.wall));
@@ -81,7 +84,8 @@ void CollisionRecorder::save_state(StateArchive& a) const {
   a.put_u("collisions/wall_side", wside);
   std::vector<double> pf;
   std::vector<std::uint64_t> pa, pb;
-  for (const records::PairImpact& p : pair_) {
+  for (std::size_t k = 0; k < pairs; ++k) {
+    const records::PairImpact& p = pair_[k];
     pf.insert(pf.end(), {p.t, p.v_n, p.v_t, p.angle});
     pa.push_back(p.id_a);
     pb.push_back(p.id_b);
@@ -89,7 +93,12 @@ void CollisionRecorder::save_state(StateArchive& a) const {
   a.put("collisions/pair_values", pf);
   a.put_u("collisions/pair_id_a", pa);
   a.put_u("collisions/pair_id_b", pb);
-  a.put_u("collisions/pair_counts", counts_);
+  std::vector<std::uint64_t> counts = counts_;   // less the pairs left out
+  for (std::size_t k = pairs; k < pair_.size(); ++k) {
+    --counts[static_cast<std::size_t>(pair_[k].id_a)];
+    --counts[static_cast<std::size_t>(pair_[k].id_b)];
+  }
+  a.put_u("collisions/pair_counts", counts);
 }
 
 void CollisionRecorder::load_state(const StateArchive& a) {
@@ -112,11 +121,13 @@ void CollisionRecorder::load_state(const StateArchive& a) {
 }
 
 // --- TrajectoryRecorder: the samples (the store-index cache is rebuilt by the next sample).
-void TrajectoryRecorder::save_state(StateArchive& a) const {
+void TrajectoryRecorder::save_state(StateArchive& a, std::size_t samples) const {
+  samples = std::min(samples, time_.size());
+  const auto values = static_cast<std::ptrdiff_t>(3 * samples * ids_.size());
   a.put_u("trajectories/id", ids_);
-  a.put("trajectories/time", time_);
-  a.put("trajectories/position", pos_);
-  a.put("trajectories/velocity", vel_);
+  a.f64["trajectories/time"].assign(time_.begin(), time_.begin() + static_cast<std::ptrdiff_t>(samples));
+  a.f64["trajectories/position"].assign(pos_.begin(), pos_.begin() + values);
+  a.f64["trajectories/velocity"].assign(vel_.begin(), vel_.begin() + values);
 }
 
 void TrajectoryRecorder::load_state(const StateArchive& a) {

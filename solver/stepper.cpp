@@ -156,9 +156,22 @@ class RunRecords {
     if (collisions_) write_collision_statistics(dir / "collisions.h5", *collisions_, s);
     if (trajectories_) trajectories_->write(dir / "trajectories.h5");
   }
-  void save_state(StateArchive& a) const {
-    if (collisions_) collisions_->save_state(a);
-    if (trajectories_) trajectories_->save_state(a);
+  /// The records' lengths (they only grow): a prefix of them is the state after an earlier step.
+  struct Marks {
+    std::size_t walls = 0, pairs = 0, samples = 0;
+  };
+  [[nodiscard]] Marks marks() const {
+    Marks m;
+    if (collisions_) {
+      m.walls = collisions_->wall_impacts().size();
+      m.pairs = collisions_->pair_impacts().size();
+    }
+    if (trajectories_) m.samples = trajectories_->samples();
+    return m;
+  }
+  void save_state(StateArchive& a, const Marks& m) const {
+    if (collisions_) collisions_->save_state(a, m.walls, m.pairs);
+    if (trajectories_) trajectories_->save_state(a, m.samples);
   }
   void load_state(const StateArchive& a) {
     if (collisions_) collisions_->load_state(a);
@@ -307,6 +320,99 @@ void load_coupling_summary(const StateArchive& a, CouplingRunSummary& c, bool& w
   c.max_exchange_mismatch = v[8];
 }
 
+/// The state after the last step that passed the checks, everything but the records (they only
+/// grow: kept by their lengths). It is what every checkpoint writes: at a checkpoint time, at a
+/// stop, at the end, and after a failed step (the state before it).
+struct LastGood {
+  StateArchive state;
+  RunRecords::Marks marks;
+  std::uint64_t step = 0;
+  double t = 0.0;
+};
+
+void write_last_good(LastGood& g, const RunRecords* records, const std::filesystem::path& dir) {
+  if (records) records->save_state(g.state, g.marks);
+  write_checkpoint(dir / checkpoint_file_name, g.state);
+  g.state.erase_group("collisions/");   // a copy of the records is kept only while written
+  g.state.erase_group("trajectories/");
+}
+
+/// A step failed (`what` names step, time and quantity): the last good state is checkpointed
+/// (with an output folder), and the run ends with a message saying so.
+[[noreturn]] void fail_after(const std::string& what, LastGood& g, const RunRecords* records, const OutputWriter* out) {
+  if (!out) throw std::runtime_error(what);
+  write_last_good(g, records, out->dir());
+  throw std::runtime_error(fmt::format("{}\nthe run stopped; its last good state (step {}, t = {} s) is checkpointed in {}",
+                                       what, g.step, g.t, (out->dir() / checkpoint_file_name).string()));
+}
+
+/// The first particle (by store index) whose state is not finite or whose centre has left the box
+/// through a wall, as "step S (t = T s): particle id I ..."; empty if none.
+std::string particle_failure(const ParticleStore& p, const Domain& dom, std::uint64_t step, double t) {
+  const std::size_t n = p.size();
+  const bool rot = p.fields().omega;
+  const auto bad = [&](std::size_t i) {
+    for (int k = 0; k < 3; ++k) {
+      const double x = p.x[k][i];
+      if (!std::isfinite(x) || !std::isfinite(p.u[k][i]) || (rot && !std::isfinite(p.omega[k][i]))) return true;
+      if (!dom.periodic(k) && (x < dom.lo[k] || x > dom.hi[k])) return true;
+    }
+    return false;
+  };
+  std::size_t first = n;
+  if (n <= omp_threshold) {
+    for (std::size_t i = 0; i < n && first == n; ++i)
+      if (bad(i)) first = i;
+  } else {
+#pragma omp parallel for schedule(static) reduction(min : first)
+    for (std::size_t i = 0; i < n; ++i)
+      if (bad(i)) first = std::min(first, i);
+  }
+  if (first == n) return {};
+  const std::size_t i = first;
+  const std::string at = fmt::format("step {} (t = {:.6g} s): particle id {}", step, t, p.id[i]);
+  const auto vec = [&](const std::array<DoubleArray, 3>& a) { return fmt::format("[{}, {}, {}]", a[0][i], a[1][i], a[2][i]); };
+  const Vec3d x = p.position(i), u = p.velocity(i);
+  if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(x.z))
+    return fmt::format("{} has a non-finite position {} m", at, vec(p.x));
+  if (!std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z))
+    return fmt::format("{} has a non-finite velocity {} m/s", at, vec(p.u));
+  for (int k = 0; k < 3; ++k)
+    if (!dom.periodic(k) && (p.x[k][i] < dom.lo[k] || p.x[k][i] > dom.hi[k])) {
+      const bool high = p.x[k][i] > dom.hi[k];
+      return fmt::format("{} left the domain through the {}-{} wall: its centre is at {} m, {} = {} m outside [{}, {}]",
+                         at, "xyz"[k], high ? "hi" : "lo", vec(p.x), "xyz"[k], p.x[k][i], dom.lo[k], dom.hi[k]);
+    }
+  return fmt::format("{} has a non-finite angular velocity {} rad/s", at, vec(p.omega));
+}
+
+/// The first fluid cell with a non-finite velocity, pressure, volume fraction, k or epsilon, as
+/// "step S (t = T s): the fluid cell (i, j, k) centred at [...] m has a non-finite QUANTITY"; empty if none.
+std::string fluid_failure(const fluid::FluidSolver& fs, std::uint64_t step, double t) {
+  const fluid::Grid& g = fs.grid();
+  const fluid::FluidFields& f = fs.fields();
+  std::vector<std::pair<const fluid::CellArray*, std::string>> fields;
+  const char* comp[3] = {"x", "y", "z"};
+  for (int d = 0; d < g.dim(); ++d) fields.emplace_back(&f.u[d], fmt::format("velocity ({}) [m/s]", comp[d]));
+  fields.emplace_back(&f.p, "pressure [Pa]");
+  fields.emplace_back(&f.alpha, "alpha_f");
+  if (const auto* ke = std::get_if<fluid::KEpsilon>(&fs.turbulence())) {
+    fields.emplace_back(&ke->k(), "k [m^2/s^2]");
+    fields.emplace_back(&ke->epsilon(), "epsilon [m^2/s^3]");
+  }
+  const int n = g.cells();
+  for (int c = 0; c < n; ++c)
+    for (const auto& [a, name] : fields)
+      if (!std::isfinite((*a)[static_cast<std::size_t>(c)])) {
+        const Vec3d x = g.centre(c);
+        return fmt::format("step {} (t = {:.6g} s): the fluid cell ({}, {}, {}) centred at [{:.6g}, {:.6g}, {:.6g}] m has a "
+                           "non-finite {}: {}",
+                           step, t, g.coord(c, 0), g.coord(c, 1), g.dim() == 3 ? g.coord(c, 2) : 0, x.x, x.y, x.z, name,
+                           (*a)[static_cast<std::size_t>(c)]);
+      }
+  return {};
+}
+
 template <class Drag, class Integrator, class Drift>
 RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const Drift& drift_in,
                      const RunOptions& opt) {
@@ -332,18 +438,25 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
   ProgressLine progress(opt.progress, opt.progress_interval_s);
   RunControl control(sc, opt);
   double wall_before = 0.0;   // wall time of the runs before a restart [s]
-  const auto checkpoint = [&](double t, std::uint64_t step) {
+  LastGood good;
+  const auto remember = [&](double t, std::uint64_t step) {
     if (!out) return;
     Phase timer(sum.wall_output);
-    StateArchive a;
+    StateArchive& a = good.state;
     save_meta(a, sc, step, t);
     save_particles(a, p);
     if (sc.collisions) sc.collisions->save_state(a);
-    records.save_state(a);
     out->save_state(a);
     sum.wall_total = wall_before + progress.elapsed();
     save_summary(a, sum);
-    write_checkpoint(out->dir() / checkpoint_file_name, a);
+    good.marks = records.marks();
+    good.step = step;
+    good.t = t;
+  };
+  const auto checkpoint = [&] {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    write_last_good(good, &records, out->dir());
   };
 
   SnapshotSchedule schedule(run.output_interval, run.dt);
@@ -366,43 +479,49 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     records.start(t, p);
     write(t, 0);
   }
+  remember(t, first - 1);
 
   for (std::uint64_t step = first; step <= steps; ++step) {
     // t from the step index, not accumulated, so that long runs do not drift off t_end.
     const double t_next = std::min(run.t_end, static_cast<double>(step) * run.dt);
     const double h = t_next - t;
-    {
-      // 1. Kick: half a step of drag and gravity (+ buoyancy), velocities only.
-      Phase timer(sum.wall_kick);
-      kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h);
-      check_finite(p, step, t);
-    }
-    {
-      // 2. Drift: straight-line flight over the whole step, every collision at its exact time.
-      Phase timer(sum.wall_drift);
-      add_drift(sum, drift_at(drift, p, t, h, step));
-    }
-    {
-      // 3. Kick: the second half step of the forces, with the post-collision velocities.
-      Phase timer(sum.wall_kick);
-      kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h);
+    try {
+      {
+        // 1. Kick: half a step of drag and gravity (+ buoyancy), velocities only.
+        Phase timer(sum.wall_kick);
+        kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h);
+        check_finite(p, step, t);
+      }
+      {
+        // 2. Drift: straight-line flight over the whole step, every collision at its exact time.
+        Phase timer(sum.wall_drift);
+        add_drift(sum, drift_at(drift, p, t, h, step));
+      }
+      {
+        // 3. Kick: the second half step of the forces, with the post-collision velocities.
+        Phase timer(sum.wall_kick);
+        kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h);
+      }
+    } catch (const OutputError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      fail_after(e.what(), good, &records, out ? &*out : nullptr);
     }
     t = t_next;
     sum.steps = step;
     records.after_step(step, t, p);
+    if (const std::string bad = particle_failure(p, sc.domain, step, t); !bad.empty())
+      fail_after(bad, good, &records, out ? &*out : nullptr);
 
     last_written = schedule.due(t);
     if (last_written) write(t, step);
     progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, std::nullopt});
+    remember(t, step);
     if (step == steps) break;
     sum.stopped_early = control.stop_reason(progress.elapsed());
     if (!sum.stopped_early.empty()) break;
-    if (control.checkpoint_due(t)) {
-      check_finite(p, step, t);
-      checkpoint(t, step);
-    }
+    if (control.checkpoint_due(t)) checkpoint();
   }
-  check_finite(p, sum.steps, t);
   if (!sum.stopped_early.empty()) {
     if (out) {
       Phase timer(sum.wall_output);
@@ -410,8 +529,9 @@ RunSummary time_loop(Scene& sc, const Drag& drag, const Integrator& integ, const
     }
   } else if (!last_written) {
     write(t, steps);
+    remember(t, steps);
   }
-  checkpoint(t, sum.steps);
+  checkpoint();
 
   sum.t_end = t;
   sum.snapshots = out ? out->snapshots() : 0;
@@ -512,10 +632,11 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
   RunControl control(sc, opt);
   double wall_before = 0.0;   // wall time of the runs before a restart [s]
   fluid::StepReport rep;
-  const auto checkpoint = [&](double t, std::uint64_t step) {
+  LastGood good;
+  const auto remember = [&](double t, std::uint64_t step) {
     if (!out) return;
     Phase timer(sum.wall_output);
-    StateArchive a;
+    StateArchive& a = good.state;
     save_meta(a, sc, step, t);
     fs.save_state(a);
     if (average) average->save_state(a);
@@ -523,7 +644,13 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
     sum.wall_total = wall_before + progress.elapsed();
     save_summary(a, sum);
     save_fluid_summary(a, fsum, rep);
-    write_checkpoint(out->dir() / checkpoint_file_name, a);
+    good.step = step;
+    good.t = t;
+  };
+  const auto checkpoint = [&] {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    write_last_good(good, nullptr, out->dir());
   };
 
   double t = 0.0;
@@ -545,16 +672,23 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
     if (average) average->sample(fs, 0);
     write(t, 0);
   }
+  remember(t, first - 1);
   for (std::uint64_t step = first; step <= steps && !fsum.converged; ++step) {
     bool converged = false;
-    {
+    try {
       Phase timer(sum.wall_fluid);
       // solve_steady(1, ...) is one step() with the solver's own steady convergence test.
       if (steady) converged = fs.solve_steady(1, sc.steady_tol, &rep) == 1;
       else rep = fs.step();
+    } catch (const OutputError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      fail_after(fmt::format("step {} (t = {:.6g} s): {}", step, t, e.what()), good, nullptr, out ? &*out : nullptr);
     }
     // The parser made t_end a whole number of steps: the fluid's fixed dt lands on it.
     t = std::min(run.t_end, static_cast<double>(step) * run.dt);
+    if (const std::string bad = fluid_failure(fs, step, t); !bad.empty())
+      fail_after(bad, good, nullptr, out ? &*out : nullptr);
     sum.steps = step;
     add_fluid_step(fsum, rep);
     if (average) average->sample(fs, step);
@@ -563,17 +697,18 @@ RunSummary fluid_time_loop(Scene& sc, const RunOptions& opt) {
     if (last_written) write(t, step);
     const ProgressState state{step, steps, t, 0, 0, 0, fluid_progress(fs, rep)};
     progress.update(state, converged || step == steps);
-    if (converged) {
-      fsum.converged = true;
-      break;
-    }
-    if (step == steps) break;
+    if (converged) fsum.converged = true;
+    remember(t, step);
+    if (converged || step == steps) break;
     sum.stopped_early = control.stop_reason(progress.elapsed());
     if (!sum.stopped_early.empty()) break;
-    if (control.checkpoint_due(t)) checkpoint(t, step);
+    if (control.checkpoint_due(t)) checkpoint();
   }
-  if (sum.stopped_early.empty() && !last_written) write(t, sum.steps);
-  checkpoint(t, sum.steps);
+  if (sum.stopped_early.empty() && !last_written) {
+    write(t, sum.steps);
+    remember(t, sum.steps);
+  }
+  checkpoint();
 
   finish_fluid_summary(fsum, fs, rep);
   finish_average(fsum, fs, average);
@@ -648,23 +783,30 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
   RunControl control(sc, opt);
   double wall_before = 0.0;   // wall time of the runs before a restart [s]
   fluid::StepReport rep;
-  const auto checkpoint = [&](double t, std::uint64_t step) {
+  LastGood good;
+  const auto remember = [&](double t, std::uint64_t step) {
     if (!out) return;
     Phase timer(sum.wall_output);
-    StateArchive a;
+    StateArchive& a = good.state;
     save_meta(a, sc, step, t);
     save_particles(a, p);
     if (sc.collisions) sc.collisions->save_state(a);
     fs.save_state(a);
     cp.save_state(a);
-    records.save_state(a);
     if (average) average->save_state(a);
     out->save_state(a);
     sum.wall_total = wall_before + progress.elapsed();
     save_summary(a, sum);
     save_fluid_summary(a, fsum, rep);
     save_coupling_summary(a, csum, warned_floor);
-    write_checkpoint(out->dir() / checkpoint_file_name, a);
+    good.marks = records.marks();
+    good.step = step;
+    good.t = t;
+  };
+  const auto checkpoint = [&] {
+    if (!out) return;
+    Phase timer(sum.wall_output);
+    write_last_good(good, &records, out->dir());
   };
 
   double t = 0.0;
@@ -699,46 +841,53 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     if (average) average->sample(fs, 0);   // after initialise: alpha_f of the particles at t = 0
     write(t, 0);
   }
+  remember(t, first - 1);
   const double h = run.dt / sub;
   for (std::uint64_t step = first; step <= steps; ++step) {
-    cp.begin_step(fs, p);
-    for (int k = 0; k < sub; ++k) {
-      {
-        Phase timer(sum.wall_kick);
-        kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
-        check_finite(p, step, t + k * h);
+    coupling::ExchangeStats ex;
+    try {
+      cp.begin_step(fs, p);
+      for (int k = 0; k < sub; ++k) {
+        {
+          Phase timer(sum.wall_kick);
+          kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
+          check_finite(p, step, t + k * h);
+        }
+        {
+          Phase timer(sum.wall_drift);
+          add_drift(sum, drift_at(drift, p, t + k * h, h, step));
+          cp.moved();
+        }
+        {
+          // The second half kick feels the fluid (still of t^n) at the new positions.
+          Phase timer(csum.wall_coupling);
+          cp.gather(fs, p);
+        }
+        {
+          Phase timer(sum.wall_kick);
+          kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
+        }
+        // The last particle step of a fluid step is sampled after the implicit-drag correction.
+        if (k + 1 < sub) records.after_step((step - 1) * sub + k + 1, t + (k + 1) * h, p);
       }
       {
-        Phase timer(sum.wall_drift);
-        add_drift(sum, drift_at(drift, p, t + k * h, h, step));
-        cp.moved();
-      }
-      {
-        // The second half kick feels the fluid (still of t^n) at the new positions.
         Phase timer(csum.wall_coupling);
+        ex = cp.deposit(fs, p);
+      }
+      if (ex.explicit_gain > 2.0) refuse_explicit_reaction(fs, ex, step, t);
+      {
+        Phase timer(sum.wall_fluid);
+        rep = fs.step();
+      }
+      {
+        Phase timer(csum.wall_coupling);
+        cp.correct(fs, p, ex);
         cp.gather(fs, p);
       }
-      {
-        Phase timer(sum.wall_kick);
-        kick(p, drag, integ, sc.fluid, sc.kick, 0.5 * h, cp.kick_out(), cp.local_accel());
-      }
-      // The last particle step of a fluid step is sampled after the implicit-drag correction.
-      if (k + 1 < sub) records.after_step((step - 1) * sub + k + 1, t + (k + 1) * h, p);
-    }
-    coupling::ExchangeStats ex;
-    {
-      Phase timer(csum.wall_coupling);
-      ex = cp.deposit(fs, p);
-    }
-    if (ex.explicit_gain > 2.0) refuse_explicit_reaction(fs, ex, step, t);
-    {
-      Phase timer(sum.wall_fluid);
-      rep = fs.step();
-    }
-    {
-      Phase timer(csum.wall_coupling);
-      cp.correct(fs, p, ex);
-      cp.gather(fs, p);
+    } catch (const OutputError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      fail_after(e.what(), good, &records, out ? &*out : nullptr);
     }
     note_exchange(ex, step);
     double scale = 0.0, miss = 0.0;
@@ -751,6 +900,9 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     if (scale > 0.0) csum.max_exchange_mismatch = std::max(csum.max_exchange_mismatch, miss / scale);
 
     t = std::min(run.t_end, static_cast<double>(step) * run.dt);
+    if (std::string bad = particle_failure(p, sc.domain, step, t); !bad.empty() ||
+                                                                     !(bad = fluid_failure(fs, step, t)).empty())
+      fail_after(bad, good, &records, out ? &*out : nullptr);
     sum.steps = step;
     records.after_step(step * static_cast<std::uint64_t>(sub), t, p);
     add_fluid_step(fsum, rep);
@@ -760,15 +912,12 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     if (last_written) write(t, step);
     progress.update({step, steps, t, p.size(), sum.pp_collisions, sum.wall_collisions, fluid_progress(fs, rep)},
                     step == steps);
+    remember(t, step);
     if (step == steps) break;
     sum.stopped_early = control.stop_reason(progress.elapsed());
     if (!sum.stopped_early.empty()) break;
-    if (control.checkpoint_due(t)) {
-      check_finite(p, step, t);
-      checkpoint(t, step);
-    }
+    if (control.checkpoint_due(t)) checkpoint();
   }
-  check_finite(p, sum.steps, t);
   if (!sum.stopped_early.empty()) {
     if (out) {
       Phase timer(sum.wall_output);
@@ -776,8 +925,9 @@ RunSummary coupled_time_loop(Scene& sc, const Drag& drag, const Integrator& inte
     }
   } else if (!last_written) {
     write(t, sum.steps);
+    remember(t, sum.steps);
   }
-  checkpoint(t, sum.steps);
+  checkpoint();
 
   finish_fluid_summary(fsum, fs, rep);
   finish_average(fsum, fs, average);

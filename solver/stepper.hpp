@@ -21,6 +21,11 @@
 // max_wall_time): then it finishes the current step, writes the checkpoint and the records,
 // and returns early (RunSummary::stopped_early). A run given a checkpoint continues from it and
 // writes what the uninterrupted run would have written from there on, bit for bit.
+// Failures: a step that throws (a diverging integrator, the engine's event cap, an unstable
+// explicit drag reaction, a linear solver) or ends with a non-finite particle or fluid value or a
+// particle centre outside a wall stops the run with a message naming the step, the time, the
+// particle or cell and the quantity, after writing the checkpoint of the state before that step
+// (kept in memory after every step that passed the checks; the records by their lengths).
 #pragma once
 
 #include <csignal>

@@ -97,7 +97,10 @@ herr_t read_object(hid_t file, const char* name, const H5O_info_t* info, void* d
 }  // namespace
 
 void write_checkpoint(const std::filesystem::path& file, const StateArchive& a) {
-  const std::filesystem::path tmp = file.parent_path() / ("." + file.filename().string() + ".tmp");
+  // Appended piece by piece (GCC 12's -Wrestrict misreads "literal" + std::string, bug 105329).
+  std::string tmp_name = ".";
+  tmp_name.append(file.filename().string()).append(".tmp");
+  const std::filesystem::path tmp = file.parent_path() / tmp_name;
   h5::write_file(tmp, [&](hid_t f) {
     h5::scalar_attribute(f, "format_version", H5T_NATIVE_INT32, static_cast<std::int32_t>(checkpoint_format_version));
     h5::string_attribute(f, "sluice_version", SLUICE_VERSION);

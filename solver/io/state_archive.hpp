@@ -39,6 +39,17 @@ struct StateArchive {
   }
   void put_text(const std::string& name, std::string v) { text[name] = std::move(v); }
 
+  /// Removes every entry whose name starts with `prefix`.
+  void erase_group(const std::string& prefix) {
+    const auto drop = [&](auto& m) {
+      for (auto it = m.lower_bound(prefix); it != m.end() && it->first.compare(0, prefix.size(), prefix) == 0;)
+        it = m.erase(it);
+    };
+    drop(f64);
+    drop(u64);
+    drop(text);
+  }
+
   [[nodiscard]] bool has(const std::string& name) const {
     return f64.count(name) > 0 || u64.count(name) > 0 || text.count(name) > 0;
   }

@@ -55,9 +55,10 @@ class TrajectoryRecorder {
   /// Reserves room for this many samples.
   void reserve(std::size_t samples);
 
-  /// The samples so far into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
-  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
-  void save_state(StateArchive& a) const;
+  /// The first `samples` samples (default: all) into / from a checkpoint
+  /// (solver/checkpoint_state.cpp). load_state expects an object built from the same case; it
+  /// throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a, std::size_t samples = static_cast<std::size_t>(-1)) const;
   void load_state(const StateArchive& a);
 
  private:

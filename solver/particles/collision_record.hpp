@@ -107,9 +107,12 @@ class CollisionRecorder {
   /// Forgets every record and count (keeps the capacity).
   void clear();
 
-  /// Every record and count into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
-  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
-  void save_state(StateArchive& a) const;
+  /// The first `walls` wall and `pairs` pair records (default: all) and their counts into / from
+  /// a checkpoint (solver/checkpoint_state.cpp; the records only grow, so a prefix is the state
+  /// of an earlier drift). load_state expects an object built from the same case; it throws
+  /// CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a, std::size_t walls = static_cast<std::size_t>(-1),
+                  std::size_t pairs = static_cast<std::size_t>(-1)) const;
   void load_state(const StateArchive& a);
 
  private:

@@ -380,3 +380,94 @@ TEST_CASE("restart: a checkpoint of another case, of another format version or n
     CHECK(w.err.find("--max-wall-time expects a number of seconds >= 0, got '-1'") != std::string::npos);
   }
 }
+
+TEST_CASE("failure: a failed step stops the run (exit 4) naming step and time, after checkpointing the state before it") {
+  // Two spheres fall onto the floor and hit it in the same step (31), which the event cap of one
+  // per drift refuses; the state after step 30 is checkpointed. Continued with the cap lifted
+  // (max_events_per_step is no part of the fingerprint), the run ends as one that never had it.
+  sluice::testing::TempDir dir("restart_failure");
+  const std::string text = R"(format = 1
+name = "restart_failure"
+[run]
+t_end = 0.05
+dt = 1.0e-3
+output_interval = 0.01
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [0.01, 0.01, 0.01]
+[domain.wall]
+e = 0.5
+[gravity]
+acceleration = [0.0, -9.81, 0.0]
+[particles]
+density = 2650
+[particles.collisions]
+e = 0.5
+max_events_per_step = 1
+[[particles.init]]
+kind = "list"
+positions = [[0.002, 0.005, 0.002], [0.006, 0.005, 0.006]]
+diameters = 1.0e-3
+)";
+  const fs::path capped = dir.path() / "capped.toml", open = dir.path() / "open.toml";
+  std::ofstream(capped) << text;
+  std::string lifted = text;
+  lifted.replace(lifted.find("max_events_per_step = 1"), 23, "max_events_per_step = 0");
+  std::ofstream(open) << lifted;
+  const fs::path a = dir.path() / "a", b = dir.path() / "b";
+  REQUIRE(run_sluice("run " + q(open) + " --quiet --output " + q(a), dir.path()).rc == 0);
+  const Result r = run_sluice("run " + q(capped) + " --quiet --output " + q(b), dir.path());
+  CHECK(r.rc == 4);
+  CHECK(r.err.find("error: step 31 (t = 0.03 s): CollisionEngine: more than 1 events in one drift") != std::string::npos);
+  CHECK(r.err.find("the run stopped; its last good state (step 30, t = 0.03 s) is checkpointed in " +
+                   (b / sluice::checkpoint_file_name).string()) != std::string::npos);
+  const Result c = run_sluice("run " + q(open) + " --quiet --restart " + q(b / sluice::checkpoint_file_name) +
+                                  " --output " + q(b),
+                              dir.path());
+  REQUIRE_MESSAGE(c.rc == 0, c.err);
+  require_same_outputs(a, b);
+}
+
+TEST_CASE("stop: a second SIGINT ends the run at once (exit 130) and leaves the last checkpoint whole") {
+  // A long run that checkpoints after every step (so the kill often lands inside a checkpoint
+  // write): two SIGINTs in a row. Whether the second arrives before the graceful stop finished
+  // (130) or after (5), the checkpoint in place reads back complete.
+  sluice::testing::TempDir dir("restart_sigint");
+  std::string text = particle_case;
+  text.replace(text.find("t_end = 0.05"), 12, "t_end = 1000.0");
+  text.replace(text.find("output_interval = 0.01"), 22, "output_interval = 0.01\ncheckpoint_interval = 1.0e-3");
+  const fs::path c = dir.path() / "case.toml", b = dir.path() / "b";
+  std::ofstream(c) << text;
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const std::string out = (dir.path() / "child_err.txt").string();
+    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 2);
+      dup2(fd, 1);
+    }
+    execl(SLUICE_EXECUTABLE, SLUICE_EXECUTABLE, "run", c.c_str(), "--quiet", "--threads", "1", "--output", b.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const fs::path ck = b / sluice::checkpoint_file_name;
+  for (int i = 0; i < 4000 && !fs::exists(ck); ++i) usleep(5000);
+  usleep(20000);
+  // Apart by a moment: two signals pending at once would merge into one.
+  kill(pid, SIGINT);
+  usleep(300);
+  kill(pid, SIGINT);
+  int status = 0;
+  REQUIRE(waitpid(pid, &status, 0) == pid);
+  REQUIRE(WIFEXITED(status));
+  const int rc = WEXITSTATUS(status);
+  INFO("exit status after two SIGINTs: " << rc);
+  CHECK((rc == 130 || rc == 5));
+  REQUIRE(fs::exists(ck));
+  const sluice::StateArchive a = sluice::read_checkpoint(ck);
+  CHECK(a.count("meta/step") >= 1);
+  CHECK(a.counts("particles/id").size() == 60);
+  // The first snapshot, complete long before, still opens and reads.
+  CHECK(sluice::testing::compare_h5((b / "snapshot_000000.h5").string(), (b / "snapshot_000000.h5").string()) == "");
+}
