@@ -144,7 +144,8 @@ int main(int argc, char** argv) {
   run->add_option("case", case_file, "case file (TOML)")->required();
   run->add_option("--threads", threads_text, "OpenMP threads, 1 to 1024 (default: OMP_NUM_THREADS or all cores)")
       ->type_name("N");
-  run->add_option("--output", output_dir, "output folder (default: run.output_dir of the case)")->type_name("DIR");
+  run->add_option("--output", output_dir, "output folder (default: run.output_dir of the case; with --restart, the checkpoint's folder)")
+      ->type_name("DIR");
   run->add_flag("--quiet", quiet, "no progress line and no summary on stdout");
   run->add_option("--restart", restart_file, "continue from this checkpoint (a checkpoint.h5 of an earlier run of the case)")
       ->type_name("CHECKPOINT");
@@ -233,7 +234,12 @@ int main(int argc, char** argv) {
 
   if (threads) omp_set_num_threads(*threads);
   sluice::RunOptions opt;
-  opt.output_dir = std::filesystem::path(output_dir.empty() ? params.run.output_dir : output_dir);
+  // A restart continues in the checkpoint's folder unless told otherwise.
+  std::filesystem::path restart_dir = std::filesystem::path(restart_file).parent_path();
+  if (restart_dir.empty()) restart_dir = ".";
+  opt.output_dir = !output_dir.empty() ? std::filesystem::path(output_dir)
+                   : restart                ? restart_dir
+                                            : std::filesystem::path(params.run.output_dir);
   opt.progress = quiet ? nullptr : &std::cout;
   opt.restart = restart ? &*restart : nullptr;
   opt.stop_flag = &stop_signal;

@@ -225,7 +225,8 @@ void check_stop_and_restart(const char* text, const std::string& tag) {
     REQUIRE_MESSAGE(rb.rc == 5, rb.err);
     CHECK(rb.err.find("after step " + std::to_string(k) + " ") != std::string::npos);
   }
-  rb = run_sluice("run " + q(c) + " --quiet --threads 1 --restart " + ck + " --output " + q(b), dir.path());
+  // Without --output a restart writes into the checkpoint's folder.
+  rb = run_sluice("run " + q(c) + " --quiet --threads 1 --restart " + ck, dir.path());
   REQUIRE_MESSAGE(rb.rc == 0, rb.err);
   CHECK(slurp(b / "summary.json").find("\"stopped_early\": null") != std::string::npos);
   require_same_outputs(a, b);
