@@ -245,6 +245,11 @@ int main(int argc, char** argv) {
   opt.stop_flag = &stop_signal;
   opt.max_wall_time = max_wall_time;
   install_stop_handlers();
+  if (restart && restart->u64.count("meta/threads") > 0 &&
+      restart->count("meta/threads") != static_cast<std::uint64_t>(omp_get_max_threads()))
+    std::cerr << fmt::format("sluice: warning: the checkpoint was written by a run on {} threads, this one has {}: only "
+                             "the parts of a run that are thread-count independent continue bit for bit\n",
+                             restart->count("meta/threads"), omp_get_max_threads());
   try {
     if (!quiet) std::cout << scene.describe() << fmt::format("output      {}\n", opt.output_dir->string());
     if (!quiet && restart)

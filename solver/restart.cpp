@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 namespace sluice {
 
@@ -138,6 +139,7 @@ void save_meta(StateArchive& a, const Scene& sc, std::uint64_t step, double t) {
   a.put_u("meta/step", step);
   a.put("meta/time", t);
   a.put_text("meta/case_name", sc.name);
+  a.put_u("meta/threads", static_cast<std::uint64_t>(omp_get_max_threads()));
   std::string what, value;
   for (const auto& [k, v] : case_fingerprint(sc)) {
     what.append(k).push_back('\n');
