@@ -36,6 +36,8 @@ namespace sluice {
 /// 2: /source and /listed (the trajectory groups) added.
 inline constexpr int trajectory_format_version = 2;
 
+struct StateArchive;
+
 class TrajectoryRecorder {
  public:
   /// Tracks these ids (each at most once, else std::invalid_argument); none is allowed.
@@ -61,6 +63,12 @@ class TrajectoryRecorder {
   [[nodiscard]] Vec3d velocity(std::size_t m, std::size_t k) const noexcept { return at(vel_, m, k); }
   /// Reserves room for this many samples.
   void reserve(std::size_t samples);
+
+  /// The first `samples` samples (default: all) into / from a checkpoint
+  /// (solver/checkpoint_state.cpp). load_state expects an object built from the same case; it
+  /// throws CheckpointError on a missing or mis-sized entry.
+  void save_state(StateArchive& a, std::size_t samples = static_cast<std::size_t>(-1)) const;
+  void load_state(const StateArchive& a);
 
  private:
   [[nodiscard]] Vec3d at(const std::vector<double>& v, std::size_t m, std::size_t k) const noexcept {
