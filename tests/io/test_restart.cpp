@@ -61,7 +61,8 @@ std::string summary_data(const fs::path& dir) {
 /// Every output file of `a` is in `b` with the same data (checkpoints and the logs aside).
 void require_same_outputs(const fs::path& a, const fs::path& b) {
   std::set<std::string> fa, fb;
-  const std::set<std::string> skip{"checkpoint.h5", "summary.txt", "stdout.txt", "stderr.txt"};
+  // provenance.json records the run (its command line and start time differ).
+  const std::set<std::string> skip{"checkpoint.h5", "summary.txt", "provenance.json", "stdout.txt", "stderr.txt"};
   for (const auto& e : fs::directory_iterator(a))
     if (!skip.count(e.path().filename().string())) fa.insert(e.path().filename().string());
   for (const auto& e : fs::directory_iterator(b))

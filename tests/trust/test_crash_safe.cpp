@@ -150,6 +150,11 @@ std::size_t check_folder(const fs::path& out, std::size_t cells) {
       CHECK(slurp(out / n).rfind("summary of ", 0) == 0);
     } else if (n == "case.toml") {
       CHECK(!slurp(out / n).empty());
+    } else if (n == "checkpoint.h5") {
+      // Written at the end (and on a stop): complete, with the step it continues after.
+      const H5Contents c = open_h5(out / n);
+      CHECK(c.count("/meta/step") == 1);
+      CHECK(c.count("/meta/time") == 1);
     } else {
       FAIL_CHECK("unexpected file " << n);
     }

@@ -38,7 +38,9 @@ std::vector<std::string> compared_files(const fs::path& dir) {
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string n = e.path().filename().string();
-    if (n != "summary.txt" && n != "provenance.json") names.push_back(n);
+    // summary.txt and provenance.json record the machine and the run; checkpoint.h5 holds the
+    // run's wall-clock timers and thread count (its restart is tested in tests/io/test_restart.cpp).
+    if (n != "summary.txt" && n != "provenance.json" && n != "checkpoint.h5") names.push_back(n);
   }
   std::sort(names.begin(), names.end());
   return names;
