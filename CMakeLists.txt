@@ -13,6 +13,7 @@ option(SLUICE_NATIVE "Compile with -march=native (needed for wide xsimd batches)
 option(SLUICE_BUILD_TESTS "Build the doctest suites" ON)
 option(SLUICE_BUILD_PERF "Build the benchmarks in perf/" ON)
 option(SLUICE_TSAN "Build with ThreadSanitizer" OFF)
+option(SLUICE_WERROR "Treat compiler warnings as errors (the test command sets it)" OFF)
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -25,6 +26,9 @@ find_package(CLI11 QUIET)
 find_package(fmt REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(SLUICE_WERROR)
+  add_compile_options(-Werror)
+endif()
 # No fused multiply-add contraction: GCC would otherwise fuse a*b + c differently depending on where a
 # function is inlined, and the collision engine, its serial reference and 1-vs-N-thread runs must
 # agree bit for bit. Explicit fma() calls remain available where a kernel wants them.

@@ -5,7 +5,7 @@
 # libFuzzer, ASan+UBSan).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh
+bash scripts/build.sh -DSLUICE_WERROR=ON   # the build stays warning-free
 args=(--test-dir build/release --output-on-failure -j "$(nproc)" --timeout 900)
 if [ "${1:-}" = "--long" ]; then
   ctest "${args[@]}"
