@@ -20,7 +20,7 @@
 #include <hdf5.h>
 
 #include "solver/io/checkpoint.hpp"
-#include "tests/support/h5_compare.hpp"
+#include "tests/support/hdf5_compare.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;

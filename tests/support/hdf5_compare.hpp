@@ -92,4 +92,12 @@ inline std::string first_difference(const H5Contents& a, const H5Contents& b) {
   return {};
 }
 
+/// "" when files a and b hold the same datasets and attributes bit for bit, else what differs first.
+inline std::string compare_h5(const std::filesystem::path& a, const std::filesystem::path& b) {
+  bool ok_a = false, ok_b = false;
+  const H5Contents ca = h5_contents(a, ok_a), cb = h5_contents(b, ok_b);
+  if (!ok_a || !ok_b) return "cannot read " + (ok_a ? b : a).string();
+  return first_difference(ca, cb);
+}
+
 }  // namespace sluice::testing

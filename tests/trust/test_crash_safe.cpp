@@ -4,7 +4,8 @@
 // count attributes, the snapshots are numbered without a gap, the XDMF indices end properly and
 // name only snapshots that exist, and summary.json and provenance.json parse. What the kill
 // interrupts is at most a NAME.tmp, never a file under its final name. The asserts hold wherever
-// the kill lands (before the first output, during any write, after the run ended).
+// the kill lands (before the first output, during any write, after the run ended). A killed run
+// that has written a checkpoint continues from it to the uninterrupted run's data.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -180,22 +181,11 @@ TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave 
   c = with_key(c, "run", "output_interval", "1.0e-4");
   c = with_key(c, "run", "collision_statistics", "true");
   c = with_key(c, "trajectories", "random", "{ source = 2, count = 3000, seed = 3 }");
+  c = with_key(c, "run", "checkpoint_interval", "1.0e-3");
   const fs::path case_file = dir.path() / "case.toml";
   write_text(case_file, c);
   const std::size_t cells = 200 * 30;
 
-  // Delays spread over the run's length (a few seconds); which phase each lands in varies with
-  // the machine, which the checks do not depend on.
-  std::mt19937 gen(14);
-  std::uniform_int_distribution<int> ms(0, 2500);
-  std::size_t killed = 0, snapshots = 0;
-  for (int k = 0; k < 10; ++k) {
-    const fs::path out = dir.path() / ("out_" + std::to_string(k));
-    const auto delay = std::chrono::milliseconds(ms(gen));
-    INFO("kill " << k << " after " << delay.count() << " ms");
-    killed += run_and_kill(case_file, out, delay) ? 1 : 0;
-    snapshots += check_folder(out, cells);
-  }
   // A run left alone to its end passes the same checks, with all 41 snapshots and its summary.
   const fs::path full = dir.path() / "out_full";
   REQUIRE(run_sluice("run '" + case_file.string() + "' --quiet --threads 1 --output '" + full.string() + "'",
@@ -203,5 +193,33 @@ TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave 
   CHECK(check_folder(full, cells) == 41);
   CHECK(fs::exists(full / "summary.json"));
   for (const auto& e : fs::directory_iterator(full)) CHECK(e.path().extension() != ".tmp");
-  MESSAGE(killed << " of 10 runs were killed while running; " << snapshots << " snapshots checked in them");
+
+  // Delays spread over the run's length (a few seconds); which phase each lands in varies with
+  // the machine, which the checks do not depend on.
+  std::mt19937 gen(14);
+  std::uniform_int_distribution<int> ms(0, 2500);
+  std::size_t killed = 0, snapshots = 0, restarted = 0;
+  for (int k = 0; k < 10; ++k) {
+    const fs::path out = dir.path() / ("out_" + std::to_string(k));
+    const auto delay = std::chrono::milliseconds(ms(gen));
+    INFO("kill " << k << " after " << delay.count() << " ms");
+    killed += run_and_kill(case_file, out, delay) ? 1 : 0;
+    snapshots += check_folder(out, cells);
+    // A killed run with a checkpoint (one every 10 steps) continues from it, in its folder, to the
+    // uninterrupted run's data: every HDF5 file bit for bit, the XDMF indices byte for byte.
+    if (!fs::exists(out / "checkpoint.h5") || fs::exists(out / "summary.json")) continue;
+    ++restarted;
+    REQUIRE(run_sluice("run '" + case_file.string() + "' --quiet --threads 1 --restart '" +
+                           (out / "checkpoint.h5").string() + "'",
+                       dir.path()) == 0);
+    CHECK(check_folder(out, cells) == 41);
+    for (const auto& e : fs::directory_iterator(full)) {
+      const std::string n = e.path().filename().string();
+      INFO("file " << n);
+      if (e.path().extension() == ".h5" && n != "checkpoint.h5") CHECK(compare_h5(full / n, out / n) == "");
+      if (e.path().extension() == ".xmf") CHECK(slurp(full / n) == slurp(out / n));
+    }
+  }
+  MESSAGE(killed << " of 10 runs were killed while running; " << snapshots << " snapshots checked in them; "
+                 << restarted << " continued from their checkpoints");
 }
