@@ -35,8 +35,8 @@ namespace sluice {
 
 namespace {
 
-/// Over-relaxation of the sweeps after the first (perf/README.md, "Beds that rest": 1.5 halved the
-/// sweeps of a settling bed against 1 and 1.8).
+/// Over-relaxation of the sweeps after the first (the choice is measured in perf/README.md, "Beds
+/// that rest").
 constexpr double kOverRelax = 1.5;
 /// Sweeps without a new least change after which SOR gives way to plain Gauss-Seidel.
 constexpr int kStall = 4;
