@@ -536,8 +536,9 @@ class CollisionEngine {
   /// Finds and solves the network at the drift's start [t, t + dt] (body_ synchronised at t);
   /// fills st's contact counts and the resting pairs.
   void solve_contacts(double t, double dt, DriftStats& st);
-  /// Rebuilds cand_ for the given reach, carrying the impulses over by particle ids.
-  void build_candidates(double reach, double skin);
+  /// Rebuilds cand_ for the given reach (rmax: the largest radius), carrying the impulses over by
+  /// particle ids.
+  void build_candidates(double reach, double skin, double rmax);
   /// The candidates' impulses of the last drift by particle ids, sorted by ids (the warm start).
   void candidate_impulses(std::vector<WarmStart>& out) const;
   /// Whether (i, q) is a resting pair of two particles that are not awake (then it is no edge).

@@ -27,6 +27,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include "kernels/collision/contact_time.hpp"
 #include "solver/particles/collision_engine.hpp"
@@ -55,6 +56,14 @@ bool key_less(std::uint64_t a1, std::uint64_t b1, std::uint64_t a2, std::uint64_
   return a1 != a2 ? a1 < a2 : b1 < b2;
 }
 
+/// The key of contact (i, j) by particle ids: the pair's ids (smaller first), or i's id and ~plane
+/// for j = n + plane.
+std::pair<std::uint64_t, std::uint64_t> contact_key(const std::uint64_t* ids, std::uint32_t n, std::uint32_t i,
+                                                    std::uint32_t j) noexcept {
+  if (j >= n) return {ids[i], ~static_cast<std::uint64_t>(j - n)};
+  return {std::min(ids[i], ids[j]), std::max(ids[i], ids[j])};
+}
+
 }  // namespace
 
 void CollisionEngine::candidate_impulses(std::vector<WarmStart>& out) const {
@@ -62,25 +71,18 @@ void CollisionEngine::candidate_impulses(std::vector<WarmStart>& out) const {
   out.clear();
   for (std::size_t k = 0; k < cand_.size(); ++k) {
     if (!(cand_acc_[k].n > 0.0)) continue;
-    const Candidate& c = cand_[k];
-    if (c.j >= n_old) {
-      out.push_back(WarmStart{cand_ids_[c.i], ~static_cast<std::uint64_t>(c.j - n_old), cand_acc_[k]});
-    } else {
-      const std::uint64_t a = cand_ids_[c.i], b = cand_ids_[c.j];
-      out.push_back(WarmStart{std::min(a, b), std::max(a, b), cand_acc_[k]});
-    }
+    const auto [a, b] = contact_key(cand_ids_.data(), n_old, cand_[k].i, cand_[k].j);
+    out.push_back(WarmStart{a, b, cand_acc_[k]});
   }
   std::sort(out.begin(), out.end(), [](const WarmStart& x, const WarmStart& y) { return key_less(x.a, x.b, y.a, y.b); });
 }
 
-void CollisionEngine::build_candidates(double reach, double skin) {
+void CollisionEngine::build_candidates(double reach, double skin, double rmax) {
   const std::uint32_t n = static_cast<std::uint32_t>(n_);
   // The impulses of the old list by particle ids (the store may have changed between drifts);
   // without an old list, warm_ is what a checkpoint restored (or empty).
   if (!cand_.empty()) candidate_impulses(warm_);
   const double range = reach + skin;
-  double rmax = 0.0;
-  for (std::uint32_t i = 0; i < n; ++i) rmax = std::max(rmax, body_[i].r);
   contact_cells_.build(dom_, n_, 2.0 * rmax + range, [this](std::size_t i) { return body_[i].x; },
                        [this](std::size_t i) { return body_[i].r; });
   cand_.clear();
@@ -100,15 +102,7 @@ void CollisionEngine::build_candidates(double reach, double skin) {
   }
   cand_acc_.assign(cand_.size(), collision::ContactImpulse{});
   for (std::size_t k = 0; k < cand_.size() && !warm_.empty(); ++k) {
-    const Candidate& c = cand_[k];
-    std::uint64_t ka, kb;
-    if (c.j >= n) {
-      ka = ids_[c.i];
-      kb = ~static_cast<std::uint64_t>(c.j - n);
-    } else {
-      ka = std::min(ids_[c.i], ids_[c.j]);
-      kb = std::max(ids_[c.i], ids_[c.j]);
-    }
+    const auto [ka, kb] = contact_key(ids_, n, cand_[k].i, cand_[k].j);
     const auto it = std::lower_bound(warm_.begin(), warm_.end(), std::pair{ka, kb}, [](const WarmStart& w, const auto& key) {
       return key_less(w.a, w.b, key.first, key.second);
     });
@@ -142,7 +136,7 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
   const double lim2 = 0.25 * skin * skin;
   for (std::uint32_t i = 0; i < n && valid; ++i) valid = norm2(mi_(body_[i].x, cand_x_[i])) < lim2;
   if (!valid) {
-    build_candidates(reach, skin);
+    build_candidates(reach, skin, rmax);
     ++prof_.contact_lists;
   }
 
