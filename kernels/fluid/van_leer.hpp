@@ -34,14 +34,25 @@ namespace sluice::fluid {
 struct VanLeer {
   static constexpr std::string_view name = "van_leer";
   static constexpr bool deferred = true;
+  /// The geometric parts of r and of the face value; upwind without a far-upwind node.
+  struct Weights {
+    double scale;    ///< (s_d - s_u) / (s_u - s_uu): scales the upwind difference to the downwind spacing
+    double lambda;   ///< -s_u / (s_d - s_u)
+    bool has_uu;
+  };
+  [[nodiscard]] static constexpr Weights weights(double s_uu, double s_u, double s_d, bool has_uu) noexcept {
+    return {has_uu ? (s_d - s_u) / (s_u - s_uu) : 0.0, -s_u / (s_d - s_u), has_uu};
+  }
+  /// For r > 0, lambda psi(r) = 2 lambda up / (up + down): one division.
+  [[nodiscard]] static double face_value(const Weights& w, double phi_uu, double phi_u, double phi_d) noexcept {
+    if (!w.has_uu) return phi_u;
+    const double down = phi_d - phi_u;
+    const double up = (phi_u - phi_uu) * w.scale;   // r = up / down
+    if (!(up * down > 0.0)) return phi_u;           // extremum or plateau (r <= 0); also down = 0
+    return phi_u + std::min(2.0 * w.lambda * up / (up + down), 1.0) * down;
+  }
   [[nodiscard]] static double face_value(const FaceStencil<double>& f) noexcept {
-    if (!f.has_uu) return f.phi_u;
-    const double down = f.phi_d - f.phi_u;
-    // The upwind difference scaled to the downwind spacing: r = up / down.
-    const double up = (f.phi_u - f.phi_uu) * (f.s_d - f.s_u) / (f.s_u - f.s_uu);
-    if (!(up * down > 0.0)) return f.phi_u;   // extremum or plateau (r <= 0); also down = 0
-    const double lambda = -f.s_u / (f.s_d - f.s_u);
-    return f.phi_u + std::min(lambda * van_leer_limiter(up / down), 1.0) * down;
+    return face_value(weights(f.s_uu, f.s_u, f.s_d, f.has_uu), f.phi_uu, f.phi_u, f.phi_d);
   }
 };
 

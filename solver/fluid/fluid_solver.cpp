@@ -65,6 +65,9 @@ FluidSolver::FluidSolver(FluidParams params)
       p_solver_(params_.pressure_solver, grid_.shape(),
                 params_.pressure_matrix_tolerance > 0.0 ? std::max(params_.correctors, 2) : params_.correctors),
       scheme_(make_scheme(params_.convection)),
+      stencils_(std::visit(
+          [&](auto scheme) -> decltype(stencils_) { return FaceStencils<decltype(scheme)>(grid_, topo_, false); },
+          scheme_)),
       turb_(make_turbulence(grid_, topo_, params_)),
       drive_(params_.drive_force) {
   const auto n = static_cast<std::size_t>(grid_.cells());
@@ -179,7 +182,7 @@ void FluidSolver::jacobi_velocity() {
       if (!t.solid(c)) h += f.alpha[c] * g.volume(c) * (grad_p_asm_[i][c] - grad_p_[i][c]);
       for (int s = 0; s < ns; ++s)
         if (const int nb = t.neighbour(c, s); nb >= 0) h += msys_.a_nb[c * ns + s] * u[nb];
-      out[c] = h / msys_.a_p[i][c];
+      out[c] = h * msys_.inv_a_p[i][c];
     }
     f.u[i].swap(out);
   }
@@ -209,7 +212,7 @@ void FluidSolver::outer_iteration(Turb& turb, const TimeCoefficients& tc, bool w
   flux_iter_ = f.flux;
   pressure_gradient_now();
   velocity_gradients();
-  assemble_momentum<Scheme>(view, turb, msys_);
+  assemble_momentum<Scheme>(view, std::get<FaceStencils<Scheme>>(stencils_), turb, msys_);
   times_.assembly += seconds_since(t0);
 
   // The pressure-correction matrix depends on the momentum coefficients only: it is assembled

@@ -136,6 +136,7 @@ class FluidSolver {
   StencilMatrix p_matrix_;
   LinearSolver p_solver_;
   std::variant<Upwind, Central, Quick> scheme_;
+  std::variant<FaceStencils<Upwind>, FaceStencils<Central>, FaceStencils<Quick>> stencils_;   ///< of scheme_
   std::variant<NoTurbulence, KEpsilon> turb_;
   std::array<CellArray, 3> grad_p_;
   std::array<CellArray, 9> grad_u_;

@@ -31,8 +31,9 @@ void green_gauss(const Grid& g, const Topology& t, const double* phi, BoundaryVa
         } else {
           phi_f = boundary_value(t.boundary_of_face(t.face(c, s)), c);
         }
-        acc[d] += sign * phi_f / g.width(d, g.coord(c, d));
+        acc[d] += sign * phi_f;
       }
+      for (int d = 0; d < dim; ++d) acc[d] *= g.inv_width(d, g.coord(c, d));
     }
     for (int d = 0; d < dim; ++d) grad[d][c] = acc[d];
   }

@@ -35,6 +35,8 @@ Grid::Grid(int dim, std::array<std::vector<double>, 3> faces) : dim_(dim), xf_(s
     if (n_[d] < 1) throw std::invalid_argument("fluid grid: an axis needs at least one cell");
     xc_[d].resize(n_[d]);
     for (int i = 0; i < n_[d]; ++i) xc_[d][i] = 0.5 * (xf_[d][i] + xf_[d][i + 1]);
+    inv_width_[d].resize(n_[d]);
+    for (int i = 0; i < n_[d]; ++i) inv_width_[d][i] = 1.0 / width(d, i);
   }
   if (dim == 2 && n_[2] != 1) throw std::invalid_argument("fluid grid: 2D needs one cell along z");
   stride_ = {1, n_[0], n_[0] * n_[1]};

@@ -32,6 +32,7 @@ class Grid {
   [[nodiscard]] double face(int d, int i) const noexcept { return xf_[d][i]; }
   [[nodiscard]] double centre(int d, int i) const noexcept { return xc_[d][i]; }
   [[nodiscard]] double width(int d, int i) const noexcept { return xf_[d][i + 1] - xf_[d][i]; }
+  [[nodiscard]] double inv_width(int d, int i) const noexcept { return inv_width_[d][i]; }
   [[nodiscard]] Vec3d centre(int c) const noexcept;
   [[nodiscard]] double volume(int c) const noexcept { return volume_[c]; }
   /// Area of the faces of cell c normal to d (the product of the other two widths).
@@ -54,7 +55,7 @@ class Grid {
   std::array<int, 3> n_{};
   std::array<int, 3> stride_{};
   int cells_ = 0;
-  std::array<std::vector<double>, 3> xf_, xc_;
+  std::array<std::vector<double>, 3> xf_, xc_, inv_width_;
   // Per cell, computed once: the sweeps read them in every loop.
   std::array<std::vector<int>, 3> coord_;
   std::vector<double> volume_;

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "solver/fluid/momentum.hpp"   // face_stencil
 
 namespace sluice::fluid {
 
@@ -24,7 +23,14 @@ std::variant<Upwind, VanLeer> make_convection(TurbulenceConvection s) {
 }  // namespace
 
 KEpsilon::KEpsilon(const Grid& g, const Topology& t, const FluidParams& p)
-    : convection_(make_convection(p.turbulence_convection)), rho_(p.rho), y_lam_(consts_.y_lam()),
+    : convection_(make_convection(p.turbulence_convection)),
+      // Where the upwind cell's far side is an inlet, the inlet face is the far-upwind node, as
+      // a cell gradient with the boundary value gives it: the shear layer of a step starts at
+      // the inlet, and an upwind first face there carries too little of the k and eps made at
+      // the lip downstream. Walls, symmetry planes and outflows have zero-gradient k (upwind).
+      stencils_(std::visit(
+          [&](auto scheme) -> decltype(stencils_) { return FaceStencils<decltype(scheme)>(g, t, true); }, convection_)),
+      rho_(p.rho), y_lam_(consts_.y_lam()),
       lp_(p.turbulence_solver) {
   const auto n = static_cast<std::size_t>(g.cells());
   k_.assign(n, std::max(p.initial_k, consts_.k_min));
@@ -58,42 +64,19 @@ void KEpsilon::refresh_eddy_viscosity() {
   for (int c = 0; c < n; ++c) mu_t_[c] = fluid::eddy_viscosity(consts_, rho_, k_[c], eps_[c]);
 }
 
-namespace {
-
-/// face_stencil for k or eps (value: &BoundaryFace::k or ::eps). Where the upwind cell's far side
-/// is an inlet, the inlet face (its prescribed value, half a cell upstream) is the far-upwind node,
-/// as a cell gradient with the boundary value gives it: the shear layer of a step starts at the
-/// inlet, and an upwind first face there carries too little of the k and eps made at the lip
-/// downstream. Walls, symmetry planes and outflows have zero-gradient k (r = 0: upwind anyway).
-FaceStencil<double> turbulence_stencil(const FlowView& v, const CellArray& phi, double BoundaryFace::*value, int c,
-                                       int s, int nb, double fo) {
-  FaceStencil<double> st = face_stencil(v, phi, c, s, nb, fo);
-  if (st.has_uu) return st;
-  const Topology& t = v.t;
-  const int up = fo >= 0.0 ? c : nb, far_slot = fo >= 0.0 ? (s ^ 1) : s;
-  const int bi = t.boundary_of_face(t.face(up, far_slot));
-  if (bi < 0 || t.boundary_faces()[bi].kind != BoundaryKind::inlet) return st;
-  st.has_uu = true;
-  st.phi_uu = t.boundary_faces()[bi].*value;
-  st.s_uu = st.s_u - t.distance(v.g, up, far_slot);   // centre-to-face at a boundary
-  return st;
-}
-
-}  // namespace
-
 template <class Scheme>
-void KEpsilon::assemble(const FlowView& v, int eq) {
+void KEpsilon::assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int eq) {
   const Grid& g = v.g;
   const Topology& t = v.t;
   const FluidFields& f = v.f;
   const FluidParams& p = v.p;
   const int n = g.cells(), ns = t.slots();
-  const double mu = p.mu, relax = p.relax_turb, dt = v.tc.dt;
+  const double mu = p.mu, inv_relax = 1.0 / p.relax_turb, inv_dt = 1.0 / v.tc.dt;
   const KEpsilonConstants& kc = consts_;
   double* val = m_->values();
   const CellArray& phi = eq == 0 ? k_ : eps_;
   const CellArray& phi_old = eq == 0 ? k_old_ : eps_old_;
-  const double sigma = eq == 0 ? kc.sigma_k : kc.sigma_eps;
+  const double inv_sigma = 1.0 / (eq == 0 ? kc.sigma_k : kc.sigma_eps);
   double BoundaryFace::*bvalue = eq == 0 ? &BoundaryFace::k : &BoundaryFace::eps;
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
@@ -104,29 +87,30 @@ void KEpsilon::assemble(const FlowView& v, int eq) {
       continue;
     }
     const double vol = g.volume(c), al = f.alpha[c];
-    const double gam_p = mu + mu_t_[c] / sigma;
+    const double gam_p = mu + mu_t_[c] * inv_sigma;
     double ap = 0.0, b = 0.0, correction = 0.0;
     for (int s = 0; s < ns; ++s) {
-      const int d = s / 2;
-      const double sign = (s & 1) ? 1.0 : -1.0, area = g.area(c, d);
+      const double sign = (s & 1) ? 1.0 : -1.0;
       const double fo = sign * f.flux[t.face(c, s)];
       const int nb = t.neighbour(c, s);
       if (nb >= 0) {
-        const double w = t.weight(g, c, s), dist = t.distance(g, c, s);
-        const double gam_f = w * gam_p + (1.0 - w) * (mu + mu_t_[nb] / sigma);
+        const double w = t.weight(g, c, s);
+        const double gam_f = w * gam_p + (1.0 - w) * (mu + mu_t_[nb] * inv_sigma);
         const double al_f = w * al + (1.0 - w) * f.alpha[nb];
-        const double diff = al_f * gam_f * area / dist;
+        const double diff = al_f * gam_f * t.area_over_distance(c, s);
         val[m_->nb_pos(c, s)] -= diff + std::max(-fo, 0.0);
         ap += diff + std::max(fo, 0.0);
         if constexpr (Scheme::deferred) {
-          const FaceStencil<double> st = turbulence_stencil(v, phi, bvalue, c, s, nb, fo);
-          correction -= fo * (Scheme::face_value(st) - st.phi_u);
+          const auto& o = fs.at(c, s, fo >= 0.0);
+          const double phi_u = phi[fo >= 0.0 ? c : nb], phi_d = phi[fo >= 0.0 ? nb : c];
+          const double phi_uu = o.uu >= 0 ? phi[o.uu] : o.uu == -1 ? phi_u : t.boundary_faces()[-2 - o.uu].*bvalue;
+          correction -= fo * (Scheme::face_value(o.w, phi_uu, phi_u, phi_d) - phi_u);
         }
         continue;
       }
       const BoundaryFace& bf = t.boundary_faces()[t.boundary_of_face(t.face(c, s))];
       if (bf.kind == BoundaryKind::inlet) {
-        const double diff = al * gam_p * area / t.distance(g, c, s);
+        const double diff = al * gam_p * t.area_over_distance(c, s);
         const double value = eq == 0 ? bf.k : bf.eps;
         ap += diff + std::max(fo, 0.0);
         b += (diff + std::max(-fo, 0.0)) * value;
@@ -138,18 +122,19 @@ void KEpsilon::assemble(const FlowView& v, int eq) {
         b += std::max(-fo, 0.0) * (eq == 0 ? bf.k : bf.eps);   // backflow brings the set values in
       }
     }
-    const double at = p.rho * al * vol / dt;   // implicit Euler for the turbulence fields
+    const double at = p.rho * al * vol * inv_dt;   // implicit Euler for the turbulence fields
     ap += at;
-    b += p.rho * f.alpha_old[c] * vol * phi_old[c] / dt;
+    b += p.rho * f.alpha_old[c] * vol * phi_old[c] * inv_dt;
     const double kk = std::max(k_[c], kc.k_min), ee = std::max(eps_[c], kc.eps_min);
+    const double rate = ee / kk;   // eps / k [1/s]
     if (eq == 0) {
       b += al * vol * production_[c];
-      ap += al * vol * p.rho * ee / kk;   // sink rho eps = (rho eps/k) k, implicit
+      ap += al * vol * p.rho * rate;   // sink rho eps = (rho eps/k) k, implicit
     } else {
-      b += al * vol * kc.c1 * production_[c] * ee / kk;
-      ap += al * vol * kc.c2 * p.rho * ee / kk;
+      b += al * vol * kc.c1 * production_[c] * rate;
+      ap += al * vol * kc.c2 * p.rho * rate;
     }
-    const double a_relaxed = ap / relax;
+    const double a_relaxed = ap * inv_relax;
     b += (a_relaxed - ap) * phi[c];
     val[m_->diag_pos(c)] += a_relaxed;
     // Every part of b so far is >= 0; the lagged correction must not make the sum negative.
@@ -205,7 +190,8 @@ TurbulenceReport KEpsilon::update(const FlowView& v) {
   // eq = 0: k, eq = 1: eps. eps first uses the current k; k then uses the new eps.
   for (int eq = 1; eq >= 0; --eq) {
     CellArray& phi = eq == 0 ? k_ : eps_;
-    std::visit([&](auto scheme) { assemble<decltype(scheme)>(v, eq); }, convection_);
+    std::visit([&](auto scheme) { assemble<decltype(scheme)>(v, std::get<FaceStencils<decltype(scheme)>>(stencils_), eq); },
+               convection_);
     bv_ = Eigen::Map<const Eigen::VectorXd>(b_.data(), n);
     xv_ = Eigen::Map<const Eigen::VectorXd>(phi.data(), n);
     {

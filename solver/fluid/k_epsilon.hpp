@@ -30,6 +30,7 @@
 #include "kernels/fluid/face_interpolation.hpp"
 #include "kernels/fluid/k_epsilon_model.hpp"
 #include "kernels/fluid/van_leer.hpp"
+#include "solver/fluid/face_stencils.hpp"
 #include "solver/fluid/flow_view.hpp"
 #include "solver/fluid/linear_solver.hpp"
 #include "solver/fluid/stencil_matrix.hpp"
@@ -81,10 +82,11 @@ class KEpsilon {
  private:
   /// Fills the matrix and b_ of equation eq (0: k, 1: eps) for every cell, convection by Scheme.
   template <class Scheme>
-  void assemble(const FlowView& v, int eq);
+  void assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int eq);
 
   KEpsilonConstants consts_{};
   std::variant<Upwind, VanLeer> convection_;
+  std::variant<FaceStencils<Upwind>, FaceStencils<VanLeer>> stencils_;   ///< of convection_
   double rho_, y_lam_;
   CellArray k_, eps_, k_old_, eps_old_, mu_t_, production_, wall_eps_;
   std::vector<std::uint8_t> wall_cell_;

@@ -11,6 +11,8 @@
 #include <string>
 #include <variant>
 
+#include "solver/fluid/bicgstab.hpp"
+
 namespace sluice::fluid {
 
 namespace {
@@ -64,7 +66,14 @@ struct LinearSolver::Impl {
   SingularComponents singular;  // blocks with the constant as null vector
   AnySolver solver;
   Direct direct;
+  Bicgstab bicgstab;            // BiCGSTAB with Jacobi: the fused, allocation-free one
+  bool native = false;          // bicgstab holds the current matrix
 };
+
+namespace {
+/// Rows from which the native BiCGSTAB shares its passes out over the threads.
+constexpr long kParallelRows = 100'000;
+}  // namespace
 
 LinearSolver::LinearSolver(LinearSolverParams p, GridShape shape, int solves)
     : params_(p), shape_(shape), impl_(std::make_unique<Impl>()) {
@@ -115,6 +124,18 @@ void LinearSolver::compute(const SparseMatrix& a) {
     return;
   }
   SparseMatrix& own = impl_->a;
+  if (params_.method == Method::bicgstab && params_.precond == Preconditioner::jacobi) {
+    if (impl_->native && same_pattern(a, own)) {
+      std::copy(a.valuePtr(), a.valuePtr() + a.nonZeros(), own.valuePtr());
+    } else {
+      own = a;
+      own.makeCompressed();
+      impl_->singular = find_singular_components(own);
+      impl_->native = true;
+    }
+    impl_->bicgstab.set_matrix(own, shape_);
+    return;
+  }
   if (!std::holds_alternative<std::monostate>(impl_->solver) && same_pattern(a, own)) {
     // Same pattern: new values, the same solver object (no allocation for Jacobi).
     std::copy(a.valuePtr(), a.valuePtr() + a.nonZeros(), own.valuePtr());
@@ -195,7 +216,7 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
     const double r = bb > 0.0 ? std::sqrt(rr / bb) : 0.0;
     return {1, r, std::isfinite(r)};
   }
-  if (std::holds_alternative<std::monostate>(impl_->solver))
+  if (!impl_->native && std::holds_alternative<std::monostate>(impl_->solver))
     throw std::logic_error("LinearSolver::solve called before compute");
   if (b.size() != impl_->a.rows()) throw std::invalid_argument("LinearSolver::solve: rhs size mismatch");
   if (x.size() != b.size()) x = Eigen::VectorXd::Zero(b.size());
@@ -212,6 +233,11 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
   const Eigen::VectorXd& rhs = singular ? b_range : b;
 
   LinearSolveReport report{0, 0.0, false};
+  if (impl_->native) {
+    const BicgstabReport r =
+        impl_->bicgstab.solve(rhs, x, params_.tol, params_.max_iter, impl_->a.rows() >= kParallelRows);
+    report = {r.iterations, r.residual, r.converged};
+  } else {
   std::visit(
       [&](auto& s) {
         if constexpr (!std::is_same_v<std::decay_t<decltype(s)>, std::monostate>) {
@@ -222,6 +248,7 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
         }
       },
       impl_->solver);
+  }
 
   if (singular) {
     // Reset each singular block's mean to the guess's: the null-space part is the caller's choice.

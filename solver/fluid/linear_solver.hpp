@@ -2,6 +2,8 @@
 // correction) or BiCGSTAB (any matrix), with a Jacobi, incomplete-factorisation or geometric
 // multigrid preconditioner (multigrid.hpp); or a sparse direct LDL^T factorisation (Eigen's
 // SimplicialLDLT, approximate-minimum-degree ordering) for symmetric positive definite matrices.
+// BiCGSTAB with Jacobi, the momentum and turbulence solver, is sluice's own (bicgstab.hpp):
+// allocation-free, its products on the grid's diagonals, the same iterates on any thread count.
 //
 //   A x = b,   stopped when |b - A x| <= tol |b| (Eigen's recursive residual), or at max_iter.
 //

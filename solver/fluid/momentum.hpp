@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "kernels/fluid/face_interpolation.hpp"
+#include "solver/fluid/face_stencils.hpp"
 #include "solver/fluid/flow_view.hpp"
 #include "solver/fluid/stencil_matrix.hpp"
 
@@ -33,6 +34,7 @@ namespace sluice::fluid {
 struct MomentumSystem {
   std::vector<double> a_nb;                ///< [c * slots + s], >= 0
   std::array<CellArray, 3> a_p;            ///< diagonal per component, under-relaxed
+  std::array<CellArray, 3> inv_a_p;        ///< 1 / a_p (the flux and velocity sweeps multiply)
   std::array<CellArray, 3> b;              ///< right-hand side per component
   CellArray a_t;                           ///< transient coefficient c0 rho alpha V / dt
   CellArray sum_nb;                        ///< sum of a_nb over the cell's slots
@@ -42,6 +44,7 @@ struct MomentumSystem {
     a_nb.assign(n * t.slots(), 0.0);
     for (int d = 0; d < g.dim(); ++d) {
       a_p[d].assign(n, 1.0);
+      inv_a_p[d].assign(n, 1.0);
       b[d].assign(n, 0.0);
     }
     a_t.assign(n, 0.0);
@@ -49,48 +52,17 @@ struct MomentumSystem {
   }
 };
 
-/// Upwind-oriented stencil of the face of slot s of cell c, for the flux direction given by the
-/// sign of the outward flux Fo, as signed distances from the face.
-inline FaceStencil<double> face_stencil(const FlowView& v, const CellArray& phi, int c, int s, int nb, double fo) {
-  const Grid& g = v.g;
-  const Topology& t = v.t;
-  const double w = t.weight(g, c, s), dist = t.distance(g, c, s);
-  FaceStencil<double> st{};
-  int up, far_slot;
-  if (fo >= 0.0) {   // from c through the face to nb
-    up = c;
-    far_slot = s ^ 1;
-    st.phi_u = phi[c];
-    st.phi_d = phi[nb];
-    st.s_u = -(1.0 - w) * dist;
-    st.s_d = w * dist;
-  } else {           // from nb through the face to c
-    up = nb;
-    far_slot = s;
-    st.phi_u = phi[nb];
-    st.phi_d = phi[c];
-    st.s_u = -w * dist;
-    st.s_d = (1.0 - w) * dist;
-  }
-  const int uu = t.neighbour(up, far_slot);
-  st.has_uu = uu >= 0;
-  if (st.has_uu) {
-    st.phi_uu = phi[uu];
-    st.s_uu = st.s_u - t.distance(g, up, far_slot);
-  }
-  return st;
-}
-
-/// Fills `sys` for every cell (OpenMP over cells; each cell writes only its own row).
+/// Fills `sys` for every cell (fs: the convective stencils of Scheme on this grid) (OpenMP over cells; each cell writes only its own row).
 template <class Scheme, class Turb>
-void assemble_momentum(const FlowView& v, const Turb& turb, MomentumSystem& sys) {
+void assemble_momentum(const FlowView& v, const FaceStencils<Scheme>& fs, const Turb& turb, MomentumSystem& sys) {
   const Grid& g = v.g;
   const Topology& t = v.t;
   const FluidParams& p = v.p;
   const FluidFields& f = v.f;
   const int n = g.cells(), ns = t.slots(), dim = g.dim();
-  const double rho = p.rho, mu = p.mu, relax = p.relax_u;
+  const double rho = p.rho, mu = p.mu, inv_relax = 1.0 / p.relax_u;
   const TimeCoefficients tc = v.tc;
+  const double inv_dt = 1.0 / tc.dt;
 
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
@@ -98,6 +70,7 @@ void assemble_momentum(const FlowView& v, const Turb& turb, MomentumSystem& sys)
       for (int s = 0; s < ns; ++s) sys.a_nb[c * ns + s] = 0.0;
       for (int i = 0; i < dim; ++i) {
         sys.a_p[i][c] = 1.0;
+        sys.inv_a_p[i][c] = 1.0;
         sys.b[i][c] = 0.0;
       }
       sys.a_t[c] = 0.0;
@@ -116,18 +89,21 @@ void assemble_momentum(const FlowView& v, const Turb& turb, MomentumSystem& sys)
       const double fo = sign * f.flux[t.face(c, s)];   // outward mass flux
       const int nb = t.neighbour(c, s);
       if (nb >= 0) {
-        const double w = t.weight(g, c, s), dist = t.distance(g, c, s);
+        const double w = t.weight(g, c, s);
         const double mu_f = w * mu_p + (1.0 - w) * (mu + turb.mu_t(nb));
         const double al_f = w * al + (1.0 - w) * f.alpha[nb];
-        const double diff = al_f * mu_f * area / dist;
+        const double diff = al_f * mu_f * t.area_over_distance(c, s);
         const double a = diff + std::max(-fo, 0.0);
         sys.a_nb[c * ns + s] = a;
         sum_nb += a;
         ap += diff + std::max(fo, 0.0);
         if constexpr (Scheme::deferred) {
+          const auto& o = fs.at(c, s, fo >= 0.0);
+          const int up = fo >= 0.0 ? c : nb, down = fo >= 0.0 ? nb : c;
           for (int i = 0; i < dim; ++i) {
-            const FaceStencil<double> st = face_stencil(v, f.u[i], c, s, nb, fo);
-            b[i] -= fo * (Scheme::face_value(st) - st.phi_u);
+            const CellArray& u = f.u[i];
+            const double phi_u = u[up];
+            b[i] -= fo * (Scheme::face_value(o.w, o.uu >= 0 ? u[o.uu] : phi_u, phi_u, u[down]) - phi_u);
           }
         }
         // Transpose part of the stress, alpha_f mu_f (d u_d / d x_i)_f A n_d.
@@ -154,7 +130,7 @@ void assemble_momentum(const FlowView& v, const Turb& turb, MomentumSystem& sys)
             for (int i = 0; i < dim; ++i) b[i] += k * cp * bf.u[i] + k * cn * (f.u[i][n2] - bf.u[i]);
           } else {
             const double mu_w = bf.kind == BoundaryKind::wall ? turb.wall_viscosity(c, mu, h1) : mu_p;
-            const double k = al * mu_w * area / h1;
+            const double k = al * mu_w * t.area_over_distance(c, s);
             ap += k;
             for (int i = 0; i < dim; ++i) b[i] += k * bf.u[i];
           }
@@ -180,21 +156,22 @@ void assemble_momentum(const FlowView& v, const Turb& turb, MomentumSystem& sys)
           for (int i = 0; i < dim; ++i) b[i] += sign * al * mu_p * area * v.grad_u[3 * d + i][c];
           break;
         case BoundaryKind::symmetry:
-          ap_extra[d] += al * mu_p * area / h1;   // u_d = 0 on the plane; no tangential stress
+          ap_extra[d] += al * mu_p * t.area_over_distance(c, s);   // u_d = 0 on the plane; no tangential stress
           break;
         default: break;
       }
     }
 
-    const double at = tc.c0 * rho * al * vol / tc.dt;
+    const double at = tc.c0 * rho * al * vol * inv_dt;
     ap += at + f.source_implicit[c] * vol;
     for (int i = 0; i < dim; ++i) {
       double bi = b[i];
-      bi -= rho * vol * (tc.c1 * f.alpha_old[c] * f.u_old[i][c] + tc.c2 * f.alpha_old2[c] * f.u_old2[i][c]) / tc.dt;
+      bi -= rho * vol * (tc.c1 * f.alpha_old[c] * f.u_old[i][c] + tc.c2 * f.alpha_old2[c] * f.u_old2[i][c]) * inv_dt;
       bi += vol * (f.source[i][c] + al * (rho * p.gravity[i] + v.drive[i] - v.grad_p[i][c]));
       const double a = ap + ap_extra[i];
-      const double a_relaxed = a / relax;
+      const double a_relaxed = a * inv_relax;
       sys.a_p[i][c] = a_relaxed;
+      sys.inv_a_p[i][c] = 1.0 / a_relaxed;
       sys.b[i][c] = bi + (a_relaxed - a) * f.u[i][c];
     }
     sys.a_t[c] = at;

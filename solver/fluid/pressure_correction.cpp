@@ -55,15 +55,16 @@ void predict_fluxes(const FlowView& v, const MomentumSystem& sys, const std::arr
       const int nb = t.neighbour(c, s);
       if (nb < 0) continue;
       const int d = s / 2, fi = t.face(c, s);
-      const double w = t.weight(g, c, s), dist = t.distance(g, c, s), area = g.area(c, d);
+      const double w = t.weight(g, c, s), inv_dist = t.inv_distance(g, c, s), area = g.area(c, d);
       auto avg = [&](const CellArray& a) { return w * a[c] + (1.0 - w) * a[nb]; };
-      const double dp_c = f.alpha[c] * g.volume(c) / sys.a_p[d][c];
-      const double dp_n = f.alpha[nb] * g.volume(nb) / sys.a_p[d][nb];
+      const double ia_c = sys.inv_a_p[d][c], ia_n = sys.inv_a_p[d][nb];
+      const double dp_c = f.alpha[c] * g.volume(c) * ia_c;
+      const double dp_n = f.alpha[nb] * g.volume(nb) * ia_n;
       const double d_f = w * dp_c + (1.0 - w) * dp_n;
       const double al_f = avg(f.alpha);
-      double u_f = avg(f.u[d]) - d_f * ((f.p[nb] - f.p[c]) / dist - avg(v.grad_p[d]));
+      double u_f = avg(f.u[d]) - d_f * ((f.p[nb] - f.p[c]) * inv_dist - avg(v.grad_p[d]));
       // Transient correction: keeps the flux history of the previous time level.
-      const double tau = w * sys.a_t[c] / sys.a_p[d][c] + (1.0 - w) * sys.a_t[nb] / sys.a_p[d][nb];
+      const double tau = w * sys.a_t[c] * ia_c + (1.0 - w) * sys.a_t[nb] * ia_n;
       const double al_old = w * f.alpha_old[c] + (1.0 - w) * f.alpha_old[nb];
       const double u_old_face = f.flux_old[fi] / (rho * al_old * area);
       u_f += tau * (u_old_face - avg(f.u_old[d]));
@@ -182,12 +183,12 @@ bool assemble_pressure_correction(const FlowView& v, const MomentumSystem& sys, 
       } else if (nb < 0) {
         const BoundaryFace& bf = t.boundary_faces()[t.boundary_of_face(t.face(c, s))];
         if (bf.kind == BoundaryKind::pressure_outlet)
-          k = rho * f.alpha[c] * g.area(c, d) * pc.d_c_now[d][c] / t.distance(g, c, s);
+          k = rho * f.alpha[c] * pc.d_c_now[d][c] * t.area_over_distance(c, s);
       } else {
-        const double w = t.weight(g, c, s), dist = t.distance(g, c, s);
+        const double w = t.weight(g, c, s);
         const double al_f = w * f.alpha[c] + (1.0 - w) * f.alpha[nb];
         const double dcf = w * pc.d_c_now[d][c] + (1.0 - w) * pc.d_c_now[d][nb];
-        k = rho * al_f * g.area(c, d) * dcf / dist;
+        k = rho * al_f * dcf * t.area_over_distance(c, s);
       }
       pc.coef_now[c * ns + s] = k;
     }

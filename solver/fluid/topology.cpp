@@ -64,7 +64,16 @@ Topology::Topology(const Grid& g, const FluidParams& p) : slots_(2 * g.dim()) {
         dist_lo_[d][i] = g.to_lo(d, i);
       }
     }
+    inv_dist_lo_[d].resize(n);
+    inv_dist_hi_[d].resize(n);
+    for (int i = 0; i < n; ++i) {
+      inv_dist_lo_[d][i] = 1.0 / dist_lo_[d][i];
+      inv_dist_hi_[d][i] = 1.0 / dist_hi_[d][i];
+    }
   }
+  aod_.resize(static_cast<std::size_t>(nc) * slots_);
+  for (int c = 0; c < nc; ++c)
+    for (int s = 0; s < slots_; ++s) aod_[c * slots_ + s] = g.area(c, s / 2) * inv_distance(g, c, s);
 
   nb_.assign(static_cast<std::size_t>(nc) * slots_, -1);
   face_.assign(static_cast<std::size_t>(nc) * slots_, -1);

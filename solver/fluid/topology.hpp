@@ -46,6 +46,14 @@ class Topology {
     const int d = s / 2, i = g.coord(c, d);
     return (s & 1) ? dist_hi_[d][i] : dist_lo_[d][i];
   }
+  /// 1 / distance(g, c, s) [1/m].
+  [[nodiscard]] double inv_distance(const Grid& g, int c, int s) const noexcept {
+    const int d = s / 2, i = g.coord(c, d);
+    return (s & 1) ? inv_dist_hi_[d][i] : inv_dist_lo_[d][i];
+  }
+  /// Face area over distance across slot s of cell c, the geometric part of a diffusive
+  /// coefficient [m].
+  [[nodiscard]] double area_over_distance(int c, int s) const noexcept { return aod_[c * slots_ + s]; }
   /// Linear-interpolation weight of cell c at the face of slot s (1 at a boundary).
   [[nodiscard]] double weight(const Grid& g, int c, int s) const noexcept {
     const int d = s / 2, i = g.coord(c, d);
@@ -64,7 +72,8 @@ class Topology {
   std::vector<int> nb_, face_, bface_;
   std::vector<BoundaryFace> bfaces_;
   std::array<bool, 3> periodic_{};
-  std::array<std::vector<double>, 3> dist_lo_, dist_hi_, w_lo_, w_hi_;
+  std::array<std::vector<double>, 3> dist_lo_, dist_hi_, inv_dist_lo_, inv_dist_hi_, w_lo_, w_hi_;
+  std::vector<double> aod_;
   int reference_cell_ = 0;
   int fluid_cells_ = 0;
 };
