@@ -33,6 +33,7 @@ class Grid {
   [[nodiscard]] double centre(int d, int i) const noexcept { return xc_[d][i]; }
   [[nodiscard]] double width(int d, int i) const noexcept { return xf_[d][i + 1] - xf_[d][i]; }
   [[nodiscard]] double inv_width(int d, int i) const noexcept { return inv_width_[d][i]; }
+  [[nodiscard]] const double* inv_widths(int d) const noexcept { return inv_width_[d].data(); }
   [[nodiscard]] Vec3d centre(int c) const noexcept;
   [[nodiscard]] double volume(int c) const noexcept { return volume_[c]; }
   /// Area of the faces of cell c normal to d (the product of the other two widths).

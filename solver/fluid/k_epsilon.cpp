@@ -44,7 +44,11 @@ KEpsilon::KEpsilon(const Grid& g, const Topology& t, const FluidParams& p)
   for (const BoundaryFace& bf : t.boundary_faces())
     if (bf.kind == BoundaryKind::wall) wall_cell_[bf.cell] = 1;
   b_.assign(n, 0.0);
-  m_ = std::make_unique<StencilMatrix>(g, t);
+  for (auto& m : m_) m = std::make_unique<StencilMatrix>(g, t);
+  for (int eq = 0; eq < 2; ++eq) {
+    diff_[eq].assign(static_cast<std::size_t>(g.total_faces()), 0.0);
+    corr_[eq].assign(static_cast<std::size_t>(g.total_faces()), 0.0);
+  }
   solver_ = std::make_unique<LinearSolver>(lp_, g.shape());
   refresh_eddy_viscosity();
 }
@@ -65,7 +69,46 @@ void KEpsilon::refresh_eddy_viscosity() {
 }
 
 template <class Scheme>
-void KEpsilon::assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int eq) {
+void KEpsilon::face_pass(const FlowView& v, const FaceStencils<Scheme>& fs) {
+  const Grid& g = v.g;
+  const Topology& t = v.t;
+  const FluidFields& f = v.f;
+  const int n = g.cells(), ns = t.slots();
+  const double mu = v.p.mu;
+  const std::array<double, 2> inv_sigma{1.0 / consts_.sigma_k, 1.0 / consts_.sigma_eps};
+  const std::array<const CellArray*, 2> phi{&k_, &eps_};
+  constexpr std::array<double BoundaryFace::*, 2> bvalue{&BoundaryFace::k, &BoundaryFace::eps};
+  // Each interior face once, as the high face (odd slot) of its low cell c.
+#pragma omp parallel for schedule(static)
+  for (int c = 0; c < n; ++c) {
+    if (t.solid(c)) continue;
+    for (int s = 1; s < ns; s += 2) {
+      const int nb = t.neighbour(c, s);
+      if (nb < 0) continue;
+      const int fi = t.face(c, s);
+      const double fo = f.flux[fi];   // outward from c
+      const double w = t.weight(g, c, s), aod = t.area_over_distance(c, s);
+      const double al_f = w * f.alpha[c] + (1.0 - w) * f.alpha[nb];
+      for (int eq = 0; eq < 2; ++eq) {
+        const double gam_f = w * (mu + mu_t_[c] * inv_sigma[eq]) + (1.0 - w) * (mu + mu_t_[nb] * inv_sigma[eq]);
+        diff_[eq][fi] = al_f * gam_f * aod;
+      }
+      if constexpr (Scheme::deferred) {
+        const auto& o = fs.at(c, s, fo >= 0.0);
+        const int up = fo >= 0.0 ? c : nb, down = fo >= 0.0 ? nb : c;
+        for (int eq = 0; eq < 2; ++eq) {
+          const CellArray& ph = *phi[eq];
+          const double phi_u = ph[up];
+          const double phi_uu = o.uu >= 0 ? ph[o.uu] : o.uu == -1 ? phi_u : t.boundary_faces()[-2 - o.uu].*bvalue[eq];
+          corr_[eq][fi] = fo * (Scheme::face_value(o.w, phi_uu, phi_u, ph[down]) - phi_u);
+        }
+      }
+    }
+  }
+}
+
+template <class Scheme>
+void KEpsilon::assemble(const FlowView& v, int eq) {
   const Grid& g = v.g;
   const Topology& t = v.t;
   const FluidFields& f = v.f;
@@ -73,16 +116,18 @@ void KEpsilon::assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int e
   const int n = g.cells(), ns = t.slots();
   const double mu = p.mu, inv_relax = 1.0 / p.relax_turb, inv_dt = 1.0 / v.tc.dt;
   const KEpsilonConstants& kc = consts_;
-  double* val = m_->values();
+  StencilMatrix& m = *m_[eq];
+  double* val = m.values();
   const CellArray& phi = eq == 0 ? k_ : eps_;
   const CellArray& phi_old = eq == 0 ? k_old_ : eps_old_;
   const double inv_sigma = 1.0 / (eq == 0 ? kc.sigma_k : kc.sigma_eps);
-  double BoundaryFace::*bvalue = eq == 0 ? &BoundaryFace::k : &BoundaryFace::eps;
+  const double* diff_f = diff_[eq].data();
+  const double* corr_f = corr_[eq].data();
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
-    m_->clear_row(c);
+    m.clear_row(c);
     if (t.solid(c) || (eq == 1 && wall_cell_[c])) {
-      val[m_->diag_pos(c)] = 1.0;
+      val[m.diag_pos(c)] = 1.0;
       b_[c] = t.solid(c) ? phi[c] : wall_eps_[c];
       continue;
     }
@@ -91,24 +136,17 @@ void KEpsilon::assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int e
     double ap = 0.0, b = 0.0, correction = 0.0;
     for (int s = 0; s < ns; ++s) {
       const double sign = (s & 1) ? 1.0 : -1.0;
-      const double fo = sign * f.flux[t.face(c, s)];
+      const int fi = t.face(c, s);
+      const double fo = sign * f.flux[fi];
       const int nb = t.neighbour(c, s);
       if (nb >= 0) {
-        const double w = t.weight(g, c, s);
-        const double gam_f = w * gam_p + (1.0 - w) * (mu + mu_t_[nb] * inv_sigma);
-        const double al_f = w * al + (1.0 - w) * f.alpha[nb];
-        const double diff = al_f * gam_f * t.area_over_distance(c, s);
-        val[m_->nb_pos(c, s)] -= diff + std::max(-fo, 0.0);
+        const double diff = diff_f[fi];
+        val[m.nb_pos(c, s)] -= diff + std::max(-fo, 0.0);
         ap += diff + std::max(fo, 0.0);
-        if constexpr (Scheme::deferred) {
-          const auto& o = fs.at(c, s, fo >= 0.0);
-          const double phi_u = phi[fo >= 0.0 ? c : nb], phi_d = phi[fo >= 0.0 ? nb : c];
-          const double phi_uu = o.uu >= 0 ? phi[o.uu] : o.uu == -1 ? phi_u : t.boundary_faces()[-2 - o.uu].*bvalue;
-          correction -= fo * (Scheme::face_value(o.w, phi_uu, phi_u, phi_d) - phi_u);
-        }
+        if constexpr (Scheme::deferred) correction -= sign * corr_f[fi];   // fo (phi_f - phi_u)
         continue;
       }
-      const BoundaryFace& bf = t.boundary_faces()[t.boundary_of_face(t.face(c, s))];
+      const BoundaryFace& bf = t.boundary_faces()[t.boundary_of_face(fi)];
       if (bf.kind == BoundaryKind::inlet) {
         const double diff = al * gam_p * t.area_over_distance(c, s);
         const double value = eq == 0 ? bf.k : bf.eps;
@@ -136,7 +174,7 @@ void KEpsilon::assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int e
     }
     const double a_relaxed = ap * inv_relax;
     b += (a_relaxed - ap) * phi[c];
-    val[m_->diag_pos(c)] += a_relaxed;
+    val[m.diag_pos(c)] += a_relaxed;
     // Every part of b so far is >= 0; the lagged correction must not make the sum negative.
     b_[c] = b + std::max(correction, -b);
   }
@@ -188,17 +226,20 @@ TurbulenceReport KEpsilon::update(const FlowView& v) {
 
   TurbulenceReport rep;
   // eq = 0: k, eq = 1: eps. eps first uses the current k; k then uses the new eps.
+  // The face parts of both equations depend on k and eps of the last step only (mu_t is fixed
+  // until the end): one pass over the faces for both.
+  std::visit([&](auto scheme) { face_pass<decltype(scheme)>(v, std::get<FaceStencils<decltype(scheme)>>(stencils_)); },
+             convection_);
   for (int eq = 1; eq >= 0; --eq) {
     CellArray& phi = eq == 0 ? k_ : eps_;
-    std::visit([&](auto scheme) { assemble<decltype(scheme)>(v, std::get<FaceStencils<decltype(scheme)>>(stencils_), eq); },
-               convection_);
+    std::visit([&](auto scheme) { assemble<decltype(scheme)>(v, eq); }, convection_);
     bv_ = Eigen::Map<const Eigen::VectorXd>(b_.data(), n);
     xv_ = Eigen::Map<const Eigen::VectorXd>(phi.data(), n);
     {
-      const auto [res, norm] = residual_and_norm(m_->matrix(), bv_, xv_);
+      const auto [res, norm] = residual_and_norm(m_[eq]->matrix(), bv_, xv_);
       rep.residual = std::max(rep.residual, res / std::max(norm, 1e-300));
     }
-    solver_->compute(m_->matrix());
+    solver_->compute(m_[eq]->matrix());
     const LinearSolveReport lr = solver_->solve(bv_, xv_);
     rep.iterations += lr.iterations;
     rep.converged = rep.converged && lr.converged;

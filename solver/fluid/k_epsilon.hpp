@@ -24,8 +24,10 @@
 // Units: k [m^2/s^2], eps [m^2/s^3], mu_t [Pa s].
 #pragma once
 
+#include <array>
 #include <memory>
 #include <variant>
+#include <vector>
 
 #include "kernels/fluid/face_interpolation.hpp"
 #include "kernels/fluid/k_epsilon_model.hpp"
@@ -80,9 +82,12 @@ class KEpsilon {
   void load_state(const StateArchive& a);
 
  private:
-  /// Fills the matrix and b_ of equation eq (0: k, 1: eps) for every cell, convection by Scheme.
+  /// Diffusion coefficients and deferred corrections of both equations on the interior faces.
   template <class Scheme>
-  void assemble(const FlowView& v, const FaceStencils<Scheme>& fs, int eq);
+  void face_pass(const FlowView& v, const FaceStencils<Scheme>& fs);
+  /// Fills the matrix and b_ of equation eq (0: k, 1: eps) for every cell from the face pass.
+  template <class Scheme>
+  void assemble(const FlowView& v, int eq);
 
   KEpsilonConstants consts_{};
   std::variant<Upwind, VanLeer> convection_;
@@ -90,7 +95,10 @@ class KEpsilon {
   double rho_, y_lam_;
   CellArray k_, eps_, k_old_, eps_old_, mu_t_, production_, wall_eps_;
   std::vector<std::uint8_t> wall_cell_;
-  std::unique_ptr<StencilMatrix> m_;
+  std::array<std::unique_ptr<StencilMatrix>, 2> m_;   ///< k, eps
+  /// Per face (by global face id), k and eps: alpha_f Gamma_f A_f / d_f, and F (phi_f - phi_u) with
+  /// F the flux out of the face's low cell.
+  std::array<std::vector<double>, 2> diff_, corr_;
   std::unique_ptr<LinearSolver> solver_;
   LinearSolverParams lp_;
   CellArray b_;

@@ -130,6 +130,26 @@ Topology::Topology(const Grid& g, const FluidParams& p) : slots_(2 * g.dim()) {
     }
   }
   if (fluid_cells_ == 0) throw std::invalid_argument("fluid: every cell is solid");
+  // Regular runs along x and the cells outside them.
+  for (int c = 0; c < nc;) {
+    const auto regular = [&](int q) {
+      if (solid_[q]) return false;
+      for (int s = 0; s < slots_; ++s)
+        if (nb_[q * slots_ + s] != q + ((s & 1) ? 1 : -1) * g.stride(s / 2)) return false;
+      return true;
+    };
+    const int row_end = c + g.n(0);
+    for (int q = c; q < row_end;) {
+      if (!regular(q)) {
+        irregular_.push_back(q++);
+        continue;
+      }
+      const int b = q;
+      while (q < row_end && regular(q)) ++q;
+      runs_.push_back({b, q});
+    }
+    c = row_end;
+  }
   if (pressure_fixed) reference_cell_ = -1;   // the outlet fixes the pressure level
   set_mean_inlet_k(g, p);
 }

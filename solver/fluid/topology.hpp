@@ -59,6 +59,19 @@ class Topology {
     const int d = s / 2, i = g.coord(c, d);
     return (s & 1) ? w_hi_[d][i] : w_lo_[d][i];
   }
+  /// A row segment [begin, end) of cells along x whose neighbours across every slot are fluid
+  /// cells at c -+ stride(d) (no boundary, solid or periodic wrap): sweeps over them need no
+  /// connectivity and run down unit strides.
+  struct Run {
+    int begin, end;
+  };
+  [[nodiscard]] const std::vector<Run>& regular_runs() const noexcept { return runs_; }
+  /// Every cell in no regular run (solid cells included), ascending.
+  [[nodiscard]] const std::vector<int>& irregular_cells() const noexcept { return irregular_; }
+  /// Interpolation weights of the low / high face of each cell along axis d (weight(g, c, s) by
+  /// the cell's index along d) [-].
+  [[nodiscard]] const double* weights_lo(int d) const noexcept { return w_lo_[d].data(); }
+  [[nodiscard]] const double* weights_hi(int d) const noexcept { return w_hi_[d].data(); }
   /// A fluid cell used to fix the pressure level when no boundary does (-1 with a pressure outlet).
   [[nodiscard]] int reference_cell() const noexcept { return reference_cell_; }
   [[nodiscard]] int fluid_cells() const noexcept { return fluid_cells_; }
@@ -74,6 +87,8 @@ class Topology {
   std::array<bool, 3> periodic_{};
   std::array<std::vector<double>, 3> dist_lo_, dist_hi_, inv_dist_lo_, inv_dist_hi_, w_lo_, w_hi_;
   std::vector<double> aod_;
+  std::vector<Run> runs_;
+  std::vector<int> irregular_;
   int reference_cell_ = 0;
   int fluid_cells_ = 0;
 };
