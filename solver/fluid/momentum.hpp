@@ -38,6 +38,10 @@ struct MomentumSystem {
   std::array<CellArray, 3> b;              ///< right-hand side per component
   CellArray a_t;                           ///< transient coefficient c0 rho alpha V / dt
   CellArray sum_nb;                        ///< sum of a_nb over the cell's slots
+  // Per interior face (global face id), seen from its low cell: alpha_f mu_f A / d, the deferred
+  // correction F (u_f - u_up) and the transpose stress, per component.
+  CellArray face_diff;
+  std::array<CellArray, 3> face_corr, face_stress;
 
   MomentumSystem(const Grid& g, const Topology& t) {
     const auto n = static_cast<std::size_t>(g.cells());
@@ -49,6 +53,12 @@ struct MomentumSystem {
     }
     a_t.assign(n, 0.0);
     sum_nb.assign(n, 0.0);
+    const auto nf = static_cast<std::size_t>(g.total_faces());
+    face_diff.assign(nf, 0.0);
+    for (int d = 0; d < g.dim(); ++d) {
+      face_corr[d].assign(nf, 0.0);
+      face_stress[d].assign(nf, 0.0);
+    }
   }
 };
 
@@ -63,6 +73,38 @@ void assemble_momentum(const FlowView& v, const FaceStencils<Scheme>& fs, const 
   const double rho = p.rho, mu = p.mu, inv_relax = 1.0 / p.relax_u;
   const TimeCoefficients tc = v.tc;
   const double inv_dt = 1.0 / tc.dt;
+
+  // Interior faces, each once as the high face (odd slot) of its low cell.
+#pragma omp parallel for schedule(static)
+  for (int c = 0; c < n; ++c) {
+    if (t.solid(c)) continue;
+    const double mu_p = mu + turb.mu_t(c), al = f.alpha[c];
+    for (int s = 1; s < ns; s += 2) {
+      const int nb = t.neighbour(c, s);
+      if (nb < 0) continue;
+      const int d = s / 2, fi = t.face(c, s);
+      const double fo = f.flux[fi];   // out of c
+      const double w = t.weight(g, c, s);
+      const double mu_f = w * mu_p + (1.0 - w) * (mu + turb.mu_t(nb));
+      const double al_f = w * al + (1.0 - w) * f.alpha[nb];
+      sys.face_diff[fi] = al_f * mu_f * t.area_over_distance(c, s);
+      if constexpr (Scheme::deferred) {
+        const auto& o = fs.at(c, s, fo >= 0.0);
+        const int up = fo >= 0.0 ? c : nb, down = fo >= 0.0 ? nb : c;
+        for (int i = 0; i < dim; ++i) {
+          const CellArray& u = f.u[i];
+          const double phi_u = u[up];
+          sys.face_corr[i][fi] = fo * (Scheme::face_value(o.w, o.uu >= 0 ? u[o.uu] : phi_u, phi_u, u[down]) - phi_u);
+        }
+      }
+      // Transpose part of the stress, alpha_f mu_f (d u_d / d x_i)_f A (along +d).
+      const double area = g.area(c, d);
+      for (int i = 0; i < dim; ++i) {
+        const CellArray& gu = v.grad_u[3 * d + i];
+        sys.face_stress[i][fi] = al_f * mu_f * area * (w * gu[c] + (1.0 - w) * gu[nb]);
+      }
+    }
+  }
 
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
@@ -89,27 +131,15 @@ void assemble_momentum(const FlowView& v, const FaceStencils<Scheme>& fs, const 
       const double fo = sign * f.flux[t.face(c, s)];   // outward mass flux
       const int nb = t.neighbour(c, s);
       if (nb >= 0) {
-        const double w = t.weight(g, c, s);
-        const double mu_f = w * mu_p + (1.0 - w) * (mu + turb.mu_t(nb));
-        const double al_f = w * al + (1.0 - w) * f.alpha[nb];
-        const double diff = al_f * mu_f * t.area_over_distance(c, s);
+        const int fi = t.face(c, s);
+        const double diff = sys.face_diff[fi];
         const double a = diff + std::max(-fo, 0.0);
         sys.a_nb[c * ns + s] = a;
         sum_nb += a;
         ap += diff + std::max(fo, 0.0);
-        if constexpr (Scheme::deferred) {
-          const auto& o = fs.at(c, s, fo >= 0.0);
-          const int up = fo >= 0.0 ? c : nb, down = fo >= 0.0 ? nb : c;
-          for (int i = 0; i < dim; ++i) {
-            const CellArray& u = f.u[i];
-            const double phi_u = u[up];
-            b[i] -= fo * (Scheme::face_value(o.w, o.uu >= 0 ? u[o.uu] : phi_u, phi_u, u[down]) - phi_u);
-          }
-        }
-        // Transpose part of the stress, alpha_f mu_f (d u_d / d x_i)_f A n_d.
         for (int i = 0; i < dim; ++i) {
-          const CellArray& gu = v.grad_u[3 * d + i];
-          b[i] += sign * al_f * mu_f * area * (w * gu[c] + (1.0 - w) * gu[nb]);
+          if constexpr (Scheme::deferred) b[i] -= sign * sys.face_corr[i][fi];   // fo (u_f - u_up)
+          b[i] += sign * sys.face_stress[i][fi];
         }
         continue;
       }
