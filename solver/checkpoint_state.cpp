@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -73,10 +74,15 @@ void CollisionEngine::load_state(const StateArchive& a) {
   list_ok_ = false;
 }
 
-// --- CollisionRecorder: every record of the run so far and the per-id counts.
+// --- CollisionRecorder: the records not yet in a record segment (those before are counted by
+// their offsets) and the per-id counts.
 void CollisionRecorder::save_state(StateArchive& a, std::size_t walls, std::size_t pairs) const {
-  walls = std::min(walls, wall_.size());
-  pairs = std::min(pairs, pair_.size());
+  if (walls < wall_first_ || pairs < pair_first_)
+    throw std::logic_error("CollisionRecorder::save_state: records before the ones held were asked for");
+  walls = static_cast<std::size_t>(std::min<std::uint64_t>(walls - wall_first_, wall_.size()));
+  pairs = static_cast<std::size_t>(std::min<std::uint64_t>(pairs - pair_first_, pair_.size()));
+  a.put_u("collisions/wall_first", wall_first_);
+  a.put_u("collisions/pair_first", pair_first_);
   std::vector<double> wf;
   std::vector<std::uint64_t> wid, wside;
   for (std::size_t k = 0; k < walls; ++k) {
@@ -108,6 +114,8 @@ void CollisionRecorder::save_state(StateArchive& a, std::size_t walls, std::size
 }
 
 void CollisionRecorder::load_state(const StateArchive& a) {
+  wall_first_ = a.count("collisions/wall_first");
+  pair_first_ = a.count("collisions/pair_first");
   const std::vector<std::uint64_t>& wid = a.counts("collisions/wall_id");
   const std::vector<std::uint64_t>& wside = a.counts("collisions/wall_side", wid.size());
   const std::vector<double>& wf = a.doubles("collisions/wall_values", 8 * wid.size());
@@ -126,17 +134,21 @@ void CollisionRecorder::load_state(const StateArchive& a) {
   a.get("collisions/pair_counts", counts_);
 }
 
-// --- TrajectoryRecorder: the samples (the store-index cache is rebuilt by the next sample).
+// --- TrajectoryRecorder: the samples not yet in a record segment (those before are counted by
+// their offset; the store-index cache is rebuilt by the next sample).
 void TrajectoryRecorder::save_state(StateArchive& a, std::size_t samples) const {
-  samples = std::min(samples, time_.size());
+  if (samples < first_) throw std::logic_error("TrajectoryRecorder::save_state: samples before the ones held were asked for");
+  samples = static_cast<std::size_t>(std::min<std::uint64_t>(samples - first_, time_.size()));
   const auto values = static_cast<std::ptrdiff_t>(3 * samples * ids_.size());
   a.put_u("trajectories/id", ids_);
+  a.put_u("trajectories/first", first_);
   a.f64["trajectories/time"].assign(time_.begin(), time_.begin() + static_cast<std::ptrdiff_t>(samples));
   a.f64["trajectories/position"].assign(pos_.begin(), pos_.begin() + values);
   a.f64["trajectories/velocity"].assign(vel_.begin(), vel_.begin() + values);
 }
 
 void TrajectoryRecorder::load_state(const StateArchive& a) {
+  first_ = a.count("trajectories/first");
   a.get("trajectories/time", time_);
   const std::size_t n = 3 * time_.size() * ids_.size();
   a.get("trajectories/position", pos_, n);

@@ -244,6 +244,7 @@ int main(int argc, char** argv) {
   opt.progress = quiet ? nullptr : &std::cout;
   opt.provenance = sluice::Provenance{case_file, std::vector<std::string>(argv, argv + argc)};
   opt.restart = restart ? &*restart : nullptr;
+  if (restart) opt.restart_folder = restart_dir;
   opt.stop_flag = &stop_signal;
   opt.max_wall_time = max_wall_time;
   install_stop_handlers();

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include <omp.h>
 
@@ -131,14 +132,18 @@ FreeDrift with_recorder(const FreeDrift& d, CollisionRecorder* rec) { return Fre
 
 /// What a run records besides snapshots: collision statistics (collisions.h5) and trajectories
 /// (trajectories.h5), both only when an output folder is written. Trajectories are sampled at
-/// t = 0 and after every `every`-th particle step; both files are rewritten at every snapshot, so
-/// an unfinished run leaves readable files.
+/// t = 0 and after every `every`-th particle step. At every snapshot the records since the last
+/// one are written as a record segment (record_store.hpp) and forgotten; at the end of the run
+/// (also a stopped one) the segments are merged into the two files. A checkpoint holds only the
+/// records not yet in a segment, the others by their number.
 class RunRecords {
  public:
   RunRecords(Scene& sc, const RunOptions& opt) : every_(std::max<std::uint64_t>(1, sc.track_every)) {
     if (!opt.output_dir || sc.particles.size() == 0) return;
+    dir_ = *opt.output_dir;
     if (sc.collision_statistics) {
       collisions_.emplace(sc.kick.rho_p, sc.particles.size());
+      collision_store_.emplace(collision_store(dir_));
       if (sc.collisions) {
         sc.collisions->set_recorder(&*collisions_);
         engine_ = sc.collisions.get();
@@ -147,6 +152,7 @@ class RunRecords {
     if (!sc.tracked_ids.empty()) {
       trajectories_.emplace(sc.tracked_ids);
       trajectories_->set_groups(sc.origins);
+      trajectory_store_.emplace(trajectory_store(dir_, *trajectories_));
     }
   }
   RunRecords(const RunRecords&) = delete;
@@ -154,37 +160,69 @@ class RunRecords {
   ~RunRecords() {
     if (engine_) engine_->set_recorder(nullptr);   // the recorder dies with the run
   }
-  /// The collision records of the run (null: not recorded).
-  [[nodiscard]] const CollisionRecorder* collisions() const noexcept { return collisions_ ? &*collisions_ : nullptr; }
   /// The recorder free flight must write into (null: none).
   [[nodiscard]] CollisionRecorder* recorder() noexcept { return collisions_ ? &*collisions_ : nullptr; }
-  void start(double t, const ParticleStore& s) {
+  /// A run from t = 0: the records of an earlier run in the folder are removed.
+  void begin(double t, const ParticleStore& s) {
+    if (collision_store_) collision_store_->clear();
+    if (trajectory_store_) trajectory_store_->clear();
     if (trajectories_) trajectories_->sample(t, s);
+  }
+  /// A run continued from a checkpoint (after load_state): the folder is made to hold exactly the
+  /// records before those the checkpoint holds, taken from `elsewhere` if it lacks them; those
+  /// the checkpoint holds then go into a segment of their own.
+  void resume(const std::vector<std::filesystem::path>& elsewhere) {
+    if (collision_store_) collision_store_->resume({collisions_->wall_first(), collisions_->pair_first()}, elsewhere);
+    if (trajectory_store_) trajectory_store_->resume({trajectories_->first_sample()}, elsewhere);
+    flush();
   }
   /// After particle step number `k` (1-based, counting every particle step of the run).
   void after_step(std::uint64_t k, double t, const ParticleStore& s) {
     if (trajectories_ && k % every_ == 0) trajectories_->sample(t, s);
   }
-  void write(const std::filesystem::path& dir, const ParticleStore& s) const {
-    if (collisions_) write_collision_statistics(dir / "collisions.h5", *collisions_, s);
-    if (trajectories_) trajectories_->write(dir / "trajectories.h5");
+  /// The records held into a new segment each; they are forgotten.
+  void flush() {
+    if (!collision_store_ && !trajectory_store_) return;
+    if (collision_store_) {
+      make_folder(collision_store_->segment_dir());
+      write_collision_segment(collision_store_->next_segment(), *collisions_);
+      collisions_->drop_records();
+    }
+    if (trajectory_store_) {
+      make_folder(trajectory_store_->segment_dir());
+      trajectories_->write_segment(trajectory_store_->next_segment());
+      trajectories_->drop_samples();
+    }
   }
-  /// The records' lengths (they only grow): a prefix of them is the state after an earlier step.
+  /// The segments merged into collisions.h5 and trajectories.h5 (after a flush).
+  void merge(const ParticleStore& s) const {
+    if (collision_store_) merge_collision_statistics(*collision_store_, *collisions_, s);
+    if (trajectory_store_) merge_trajectories(*trajectory_store_, *trajectories_);
+  }
+  /// Every wall impact of the run, read back from collisions.h5 (after merge()).
+  [[nodiscard]] std::vector<records::WallImpact> wall_impacts() const {
+    if (!collision_store_) return {};
+    return read_wall_impacts(collision_store_->file());
+  }
+  /// The records' lengths over the run (they only grow): a prefix of them is the state after an
+  /// earlier step.
   struct Marks {
-    std::size_t walls = 0, pairs = 0, samples = 0;
+    std::uint64_t walls = 0, pairs = 0, samples = 0;
   };
   [[nodiscard]] Marks marks() const {
     Marks m;
     if (collisions_) {
-      m.walls = collisions_->wall_impacts().size();
-      m.pairs = collisions_->pair_impacts().size();
+      m.walls = collisions_->wall_total();
+      m.pairs = collisions_->pair_total();
     }
-    if (trajectories_) m.samples = trajectories_->samples();
+    if (trajectories_) m.samples = trajectories_->total_samples();
     return m;
   }
   void save_state(StateArchive& a, const Marks& m) const {
-    if (collisions_) collisions_->save_state(a, m.walls, m.pairs);
-    if (trajectories_) trajectories_->save_state(a, m.samples);
+    if (collisions_) collisions_->save_state(a, static_cast<std::size_t>(m.walls), static_cast<std::size_t>(m.pairs));
+    if (trajectories_) trajectories_->save_state(a, static_cast<std::size_t>(m.samples));
+    // Where the records before those held are, for a run continued in another folder.
+    if (collisions_ || trajectories_) a.put_text("records/folder", std::filesystem::absolute(dir_).string());
   }
   void load_state(const StateArchive& a) {
     if (collisions_) collisions_->load_state(a);
@@ -192,14 +230,23 @@ class RunRecords {
   }
 
  private:
+  static void make_folder(const std::filesystem::path& d) {
+    std::error_code ec;
+    std::filesystem::create_directories(d, ec);
+    if (ec) throw OutputError(d.string() + ": cannot create the folder: " + ec.message());
+  }
+
   std::uint64_t every_;
+  std::filesystem::path dir_;
   std::optional<CollisionRecorder> collisions_;
   std::optional<TrajectoryRecorder> trajectories_;
+  std::optional<RecordStore> collision_store_, trajectory_store_;
   CollisionEngine* engine_ = nullptr;
 };
 
-/// [erosion]: the wear map of the run's wall impacts into wear.h5, once at the end; the intervals
-/// are those between the snapshots written (t_reached closes the last one).
+/// [erosion]: the wear map of the run's wall impacts into wear.h5, once at the end (after the
+/// records are merged); the intervals are those between the snapshots written (t_reached closes
+/// the last one).
 WearRunSummary write_wear_map(const Scene& sc, const RunRecords& records, const OutputWriter& out, double t_reached) {
   std::vector<double> edges{0.0};
   for (const XdmfIndex::Entry& e : out.index().entries())
@@ -207,7 +254,7 @@ WearRunSummary write_wear_map(const Scene& sc, const RunRecords& records, const 
   if (t_reached > edges.back()) edges.push_back(t_reached);
   WearMap m = WearMap::empty(*sc.erosion, sc.domain, sc.fluid_solver ? &sc.fluid_solver->grid() : nullptr, sc.kick.rho_p,
                              t_reached, std::move(edges));
-  if (const CollisionRecorder* rec = records.collisions()) m.add(rec->wall_impacts());
+  m.add(records.wall_impacts());
   write_wear(out.dir() / "wear.h5", m);
   return m.summary();
 }
@@ -348,7 +395,8 @@ void load_coupling_summary(const StateArchive& a, CouplingRunSummary& c, bool& w
 }
 
 /// The state after the last step that passed the checks, everything but the records (they only
-/// grow: kept by their lengths). It is what every checkpoint writes: at a checkpoint time, at a
+/// grow: kept by their lengths, and read from the recorders, which hold at least those not yet
+/// in a segment, when a checkpoint is written). It is what every checkpoint writes: at a checkpoint time, at a
 /// stop, at the end, and after a failed step (the state before it).
 struct LastGood {
   StateArchive state;
@@ -462,7 +510,14 @@ class RunBook {
       const StateArchive& a = *opt_.restart;
       kind.load(a);
       records_.load_state(a);
-      if (out_) out_->load_state(a);
+      if (out_) {
+        Phase timer(sum_.wall_output);
+        std::vector<std::filesystem::path> elsewhere;
+        if (opt_.restart_folder) elsewhere.push_back(*opt_.restart_folder);
+        if (a.text.count("records/folder") > 0) elsewhere.emplace_back(a.string("records/folder"));
+        records_.resume(elsewhere);
+        out_->load_state(a);
+      }
       load_summary(a, sum_);
       wall_before_ = sum_.wall_total;
       t = a.scalar("meta/time");
@@ -472,7 +527,7 @@ class RunBook {
       kind.resume();
     } else {
       kind.begin();
-      records_.start(t, sc_.particles);
+      records_.begin(t, sc_.particles);
       write(kind, t, 0);
     }
     remember(kind, t, first - 1);
@@ -505,13 +560,17 @@ class RunBook {
     if (!sum_.stopped_early.empty()) {
       if (out_) {
         Phase timer(sum_.wall_output);
-        records_.write(out_->dir(), sc_.particles);
+        records_.flush();
       }
     } else if (!last_written) {
       write(kind, t, sum_.steps);
       remember(kind, t, sum_.steps);
     }
     checkpoint();
+    if (out_) {
+      Phase timer(sum_.wall_output);
+      records_.merge(sc_.particles);
+    }
     if constexpr (Kind::particles) {
       if (out_ && sc_.erosion) {
         Phase timer(sum_.wall_output);
@@ -533,7 +592,7 @@ class RunBook {
     if (!out_) return;
     Phase timer(sum_.wall_output);
     out_->snapshot(kind.content(), t, step);
-    records_.write(out_->dir(), sc_.particles);
+    records_.flush();
   }
 
   /// The state after step `step` (ending at t) becomes the last good one.
@@ -572,6 +631,7 @@ class RunBook {
     write_checkpoint(out_->dir() / checkpoint_file_name, good_.state);
     good_.state.erase_group("collisions/");   // a copy of the records is kept only while written
     good_.state.erase_group("trajectories/");
+    good_.state.erase_group("records/");
   }
 
   Scene& sc_;

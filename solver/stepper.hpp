@@ -50,6 +50,9 @@ struct RunOptions {
   std::optional<Provenance> provenance;
   /// Continue from this checkpoint (checked against the scene by check_restart); null: from t = 0.
   const StateArchive* restart = nullptr;
+  /// The folder the checkpoint is in: where a continued run looks for the records before the
+  /// checkpoint when output_dir lacks them (then in the folder the checkpoint names).
+  std::optional<std::filesystem::path> restart_folder;
   /// Polled between steps: non-zero (a signal number, set by a handler) stops the run after the
   /// current step, with a checkpoint. Null: never.
   const volatile std::sig_atomic_t* stop_flag = nullptr;

@@ -13,8 +13,9 @@
 
 namespace sluice {
 
-/// Version of the checkpoint layout; a checkpoint of another version is refused.
-inline constexpr int checkpoint_format_version = 1;
+/// Version of the checkpoint layout; a checkpoint of another version is refused. 2: the records
+/// by their number, only those not yet in a record segment held (docs/output.md).
+inline constexpr int checkpoint_format_version = 2;
 
 /// Name of the checkpoint file in the output folder.
 inline constexpr const char* checkpoint_file_name = "checkpoint.h5";

@@ -16,6 +16,9 @@
 
 #include <filesystem>
 
+#include <vector>
+
+#include "solver/io/record_store.hpp"
 #include "solver/particles/collision_record.hpp"
 #include "solver/particles/particle_store.hpp"
 
@@ -30,5 +33,23 @@ inline constexpr int collision_statistics_format_version = 1;
 /// whose message starts with the file name.
 void write_collision_statistics(const std::filesystem::path& file, const CollisionRecorder& recorder,
                                 const ParticleStore& final_store);
+
+/// The tables of collisions.h5 (wall_impacts, pair_impacts) and the record store of
+/// DIR/collisions.h5 (segments in DIR/collisions.d).
+[[nodiscard]] std::vector<RecordTable> collision_tables();
+[[nodiscard]] RecordStore collision_store(const std::filesystem::path& dir);
+
+/// The records `recorder` holds as a record segment (record_store.hpp): wall_impacts and
+/// pair_impacts as in collisions.h5, each group with `first` = wall_first() resp. pair_first();
+/// no pair_counts. Throws OutputError.
+void write_collision_segment(const std::filesystem::path& file, const CollisionRecorder& recorder);
+
+/// Merges the store's segments into its collisions.h5 with the pair counts of `recorder` for
+/// `final_store`, and removes them. Throws OutputError.
+void merge_collision_statistics(const RecordStore& store, const CollisionRecorder& recorder,
+                                const ParticleStore& final_store);
+
+/// Every wall impact of a collisions.h5 (or of a segment), in its order. Throws OutputError.
+[[nodiscard]] std::vector<records::WallImpact> read_wall_impacts(const std::filesystem::path& file);
 
 }  // namespace sluice

@@ -92,4 +92,54 @@ void TrajectoryRecorder::write(const std::filesystem::path& file) const {
   });
 }
 
+void TrajectoryRecorder::write_segment(const std::filesystem::path& file) const {
+  h5::write_file(file, [&](hid_t f) {
+    const std::int32_t version = record_segment_format_version;
+    h5::scalar_attribute(f, "format_version", H5T_NATIVE_INT32, version);
+    h5::string_attribute(f, "sluice_version", SLUICE_VERSION);
+    const std::uint64_t m = time_.size(), k = ids_.size();
+    h5::scalar_attribute(f, "samples", H5T_NATIVE_UINT64, m);
+    h5::scalar_attribute(f, segment_first_attribute, H5T_NATIVE_UINT64, first_);
+    h5::scalar_attribute(f, "particles", H5T_NATIVE_UINT64, k);
+    h5::dataset(f, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m}, time_.data(), "s");
+    h5::dataset(f, "id", H5T_STD_U64LE, H5T_NATIVE_UINT64, {k}, ids_.data(), "-");
+    h5::dataset(f, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, pos_.data(), "m");
+    h5::dataset(f, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {m, k, 3}, vel_.data(), "m/s");
+  });
+}
+
+void TrajectoryRecorder::drop_samples() {
+  first_ += time_.size();
+  time_.clear();
+  pos_.clear();
+  vel_.clear();
+}
+
+std::vector<RecordTable> trajectory_tables() { return {RecordTable{"/", "samples", {"time", "position", "velocity"}}}; }
+
+RecordStore trajectory_store(const std::filesystem::path& dir, const TrajectoryRecorder& rec) {
+  return RecordStore(dir / "trajectories.h5", trajectory_tables(), [&rec](hid_t f) {
+    h5::scalar_attribute(f, "format_version", H5T_NATIVE_INT32, static_cast<std::int32_t>(record_segment_format_version));
+    h5::string_attribute(f, "sluice_version", SLUICE_VERSION);
+    const std::uint64_t k = rec.ids().size();
+    h5::scalar_attribute(f, "particles", H5T_NATIVE_UINT64, k);
+    h5::dataset(f, "id", H5T_STD_U64LE, H5T_NATIVE_UINT64, {k}, rec.ids().data(), "-");
+  });
+}
+
+void merge_trajectories(const RecordStore& store, const TrajectoryRecorder& rec) {
+  store.merge([&rec](hid_t f) {
+    const std::int32_t version = trajectory_format_version;
+    h5::scalar_attribute(f, "format_version", H5T_NATIVE_INT32, version);
+    h5::string_attribute(f, "sluice_version", SLUICE_VERSION);
+    const std::uint64_t k = rec.ids().size();
+    h5::scalar_attribute(f, "particles", H5T_NATIVE_UINT64, k);
+    h5::dataset(f, "id", H5T_STD_U64LE, H5T_NATIVE_UINT64, {k}, rec.ids().data(), "-");
+    if (!rec.sources().empty()) {
+      h5::dataset(f, "source", H5T_STD_U32LE, H5T_NATIVE_UINT32, {k}, rec.sources().data(), "-");
+      h5::dataset(f, "listed", H5T_STD_U8LE, H5T_NATIVE_UINT8, {k}, rec.listed().data(), "-");
+    }
+  });
+}
+
 }  // namespace sluice

@@ -16,8 +16,8 @@
 //
 // Lookup: the store index of each tracked id is cached and checked at every sample (K compares);
 // only when the store order changed (CollisionEngine::sort_by_cell, insertions, removals) is it
-// rebuilt with one pass over the store. Memory: 6 doubles per particle and sample
-// (150 particles x 1000 samples: 7 MB). Units: SI.
+// rebuilt with one pass over the store. Memory: 6 doubles per particle and sample held
+// (150 particles x 1000 samples: 7 MB), until drop_samples(). Units: SI.
 #pragma once
 
 #include <cstddef>
@@ -28,6 +28,7 @@
 
 #include "kernels/core/vec3.hpp"
 #include "solver/io/provenance.hpp"
+#include "solver/io/record_store.hpp"
 #include "solver/particles/particle_store.hpp"
 
 namespace sluice {
@@ -55,7 +56,19 @@ class TrajectoryRecorder {
   /// (hdf5_snapshot.hpp) whose message starts with the file name.
   void write(const std::filesystem::path& file) const;
 
+  /// Writes the samples held as a record segment (record_store.hpp; docs/output.md, "Record
+  /// segments"): time, position and velocity of those samples, `first` = first_sample(), and id.
+  void write_segment(const std::filesystem::path& file) const;
+  /// Forgets the samples held (they have been written): the next one is number total_samples().
+  void drop_samples();
+  /// Samples written elsewhere (a record segment) before the ones held.
+  [[nodiscard]] std::uint64_t first_sample() const noexcept { return first_; }
+  [[nodiscard]] std::uint64_t total_samples() const noexcept { return first_ + time_.size(); }
+
   [[nodiscard]] const std::vector<std::uint64_t>& ids() const noexcept { return ids_; }
+  [[nodiscard]] const std::vector<std::uint32_t>& sources() const noexcept { return source_; }
+  [[nodiscard]] const std::vector<std::uint8_t>& listed() const noexcept { return listed_; }
+  /// The samples held (all of them until drop_samples()).
   [[nodiscard]] std::size_t samples() const noexcept { return time_.size(); }
   [[nodiscard]] const std::vector<double>& times() const noexcept { return time_; }
   /// Position / velocity of tracked particle k (index into ids()) at sample m.
@@ -64,9 +77,10 @@ class TrajectoryRecorder {
   /// Reserves room for this many samples.
   void reserve(std::size_t samples);
 
-  /// The first `samples` samples (default: all) into / from a checkpoint
-  /// (solver/checkpoint_state.cpp). load_state expects an object built from the same case; it
-  /// throws CheckpointError on a missing or mis-sized entry.
+  /// The run's first `samples` samples (default: all) into / from a checkpoint
+  /// (solver/checkpoint_state.cpp): the offset first_sample() and the samples held up to that
+  /// total (at least the first one held, else std::logic_error). load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
   void save_state(StateArchive& a, std::size_t samples = static_cast<std::size_t>(-1)) const;
   void load_state(const StateArchive& a);
 
@@ -84,6 +98,16 @@ class TrajectoryRecorder {
   std::vector<double> pos_, vel_;  // (M, K, 3) row-major
   std::vector<std::uint32_t> source_;   // k -> 1-based source (empty: groups not set)
   std::vector<std::uint8_t> listed_;    // k -> 1 if its source is listed
+  std::uint64_t first_ = 0;             // samples dropped before time_[0]
 };
+
+/// The table of trajectories.h5 (its samples) and the record store of DIR/trajectories.h5
+/// (segments in DIR/trajectories.d) of `rec`'s particles; `rec` must outlive the store.
+[[nodiscard]] std::vector<RecordTable> trajectory_tables();
+[[nodiscard]] RecordStore trajectory_store(const std::filesystem::path& dir, const TrajectoryRecorder& rec);
+
+/// Merges the store's segments into its trajectories.h5 (the layout of the file head) with the
+/// tracked ids and groups of `rec`, and removes them. Throws OutputError.
+void merge_trajectories(const RecordStore& store, const TrajectoryRecorder& rec);
 
 }  // namespace sluice

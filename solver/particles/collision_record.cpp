@@ -78,6 +78,14 @@ void CollisionRecorder::clear() {
   wall_.clear();
   pair_.clear();
   std::fill(counts_.begin(), counts_.end(), 0);
+  wall_first_ = pair_first_ = 0;
+}
+
+void CollisionRecorder::drop_records() {
+  wall_first_ += wall_.size();
+  pair_first_ += pair_.size();
+  wall_.clear();
+  pair_.clear();
 }
 
 }  // namespace sluice

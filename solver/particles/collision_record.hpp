@@ -22,7 +22,8 @@
 // then finish_drift() merges them and sorts the drift's records by a total order on all their
 // fields (time, ids, wall, then the remaining values), so the stored sequence does not depend on
 // the thread count or on which thread processed what.
-// Memory: 48 bytes per pair impact, 80 per wall impact; nothing is ever dropped until clear().
+// Memory: 48 bytes per pair impact, 80 per wall impact, kept until drop_records() (after they are
+// written to a record segment, docs/output.md) or clear().
 // Units: SI (s, m, m/s, rad, kg).
 #pragma once
 
@@ -107,10 +108,21 @@ class CollisionRecorder {
   /// Forgets every record and count (keeps the capacity).
   void clear();
 
-  /// The first `walls` wall and `pairs` pair records (default: all) and their counts into / from
-  /// a checkpoint (solver/checkpoint_state.cpp; the records only grow, so a prefix is the state
-  /// of an earlier drift). load_state expects an object built from the same case; it throws
-  /// CheckpointError on a missing or mis-sized entry.
+  /// Records written elsewhere (a record segment) before the ones held: wall_impacts()[k] is wall
+  /// impact wall_first() + k of the run; the counts keep every pair impact.
+  [[nodiscard]] std::uint64_t wall_first() const noexcept { return wall_first_; }
+  [[nodiscard]] std::uint64_t pair_first() const noexcept { return pair_first_; }
+  [[nodiscard]] std::uint64_t wall_total() const noexcept { return wall_first_ + wall_.size(); }
+  [[nodiscard]] std::uint64_t pair_total() const noexcept { return pair_first_ + pair_.size(); }
+  /// Forgets the records held (they have been written), keeping the counts: the next record
+  /// held is number wall_total() resp. pair_total() of the run.
+  void drop_records();
+
+  /// The run's first `walls` wall and `pairs` pair records (default: all) into / from a checkpoint
+  /// (solver/checkpoint_state.cpp; the records only grow, so a prefix is the state of an earlier
+  /// drift): the offsets wall_first(), pair_first(), the records held up to those totals (at least
+  /// the first ones held, else std::logic_error) and the counts. load_state expects an object
+  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
   void save_state(StateArchive& a, std::size_t walls = static_cast<std::size_t>(-1),
                   std::size_t pairs = static_cast<std::size_t>(-1)) const;
   void load_state(const StateArchive& a);
@@ -125,6 +137,7 @@ class CollisionRecorder {
   std::vector<records::WallImpact> wall_;
   std::vector<records::PairImpact> pair_;
   std::vector<std::uint64_t> counts_;
+  std::uint64_t wall_first_ = 0, pair_first_ = 0;
 };
 
 }  // namespace sluice

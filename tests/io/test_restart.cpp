@@ -380,7 +380,7 @@ TEST_CASE("restart: a checkpoint of another case, of another format version or n
     H5Fclose(f);
     const Result r = run_sluice("run " + q(c) + " --quiet --restart " + q(ck) + " --output " + q(dir.path() / "x"), dir.path());
     CHECK(r.rc == 2);
-    CHECK(r.err.find(ck.string() + ": error: checkpoint format version 99, this sluice reads version 1") !=
+    CHECK(r.err.find(ck.string() + ": error: checkpoint format version 99, this sluice reads version 2") !=
           std::string::npos);
   }
   SUBCASE("not a checkpoint") {
