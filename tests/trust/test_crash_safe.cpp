@@ -1,8 +1,10 @@
 // Crash-safe output: a `sluice run` child killed with SIGKILL at pseudo-random instants (fixed
 // seed) leaves an output folder in which every file under its final name is complete: each
 // snapshot, collisions.h5 and trajectories.h5 opens with HDF5 and its datasets agree with its
-// count attributes, the snapshots are numbered without a gap, the XDMF indices end properly and
-// name only snapshots that exist, and summary.json and provenance.json parse. What the kill
+// count attributes, the record segments (collisions.d/, trajectories.d/) each open and agree
+// with their counts and follow each other without a gap or an overlap from the rows of the
+// merged file they continue, the snapshots are numbered without a gap, the XDMF indices end
+// properly and name only snapshots that exist, and summary.json and provenance.json parse. What the kill
 // interrupts is at most a NAME.tmp, never a file under its final name. The asserts hold wherever
 // the kill lands (before the first output, during any write, after the run ended). A killed run
 // that has written a checkpoint continues from it to the uninterrupted run's data.
@@ -96,6 +98,51 @@ H5Contents open_h5(const fs::path& file) {
   return c;
 }
 
+/// The record segments of `dir` (collisions.d or trajectories.d in `out`): each complete one
+/// agrees with its counts, and they follow each other from rows the merged file holds. Returns
+/// the number of segments.
+std::size_t check_segments(const fs::path& out, const std::string& dir) {
+  const bool collisions = dir == "collisions.d";
+  // Tables: the group of the attributes, the prefix of the datasets.
+  const std::vector<std::string> groups = collisions ? std::vector<std::string>{"/wall_impacts", "/pair_impacts"}
+                                                     : std::vector<std::string>{"/"};
+  const auto data = [&](std::size_t g) { return groups[g] == "/" ? std::string() : groups[g]; };
+  const std::string count_name = collisions ? "count" : "samples";
+  // Rows the merged file holds (0 without one).
+  std::vector<std::uint64_t> base(groups.size(), 0);
+  const fs::path merged = out / (collisions ? "collisions.h5" : "trajectories.h5");
+  if (fs::exists(merged)) {
+    const H5Contents c = open_h5(merged);
+    for (std::size_t g = 0; g < groups.size(); ++g) base[g] = u64_attribute(c, groups[g] + "@" + count_name);
+  }
+  std::set<std::string> files;
+  for (const auto& e : fs::directory_iterator(out / dir)) files.insert(e.path().filename().string());
+  std::vector<std::uint64_t> pos;
+  std::size_t segments = 0;
+  for (const std::string& n : files) {
+    INFO("segment " << dir << "/" << n);
+    if (n.size() > 4 && n.substr(n.size() - 4) == ".tmp") continue;   // an interrupted write
+    CHECK(std::regex_match(n, std::regex("[0-9]{6}\.h5")));
+    const H5Contents c = open_h5(out / dir / n);
+    std::vector<std::uint64_t> first;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const std::uint64_t count = u64_attribute(c, groups[g] + "@" + count_name);
+      first.push_back(u64_attribute(c, groups[g] + "@first"));
+      CHECK(dims(c, data(g) + "/time") == std::vector<std::uint64_t>{count});
+      if (!collisions) CHECK(dims(c, "/position") == std::vector<std::uint64_t>{count, u64_attribute(c, "/@particles"), 3});
+    }
+    if (pos.empty()) {
+      for (std::size_t g = 0; g < groups.size(); ++g) CHECK(first[g] <= base[g]);
+    } else {
+      CHECK(first == pos);
+    }
+    pos = first;
+    for (std::size_t g = 0; g < groups.size(); ++g) pos[g] += u64_attribute(c, groups[g] + "@" + count_name);
+    ++segments;
+  }
+  return segments;
+}
+
 /// The checks of the file comment on one output folder; returns the number of snapshots.
 std::size_t check_folder(const fs::path& out, std::size_t cells) {
   if (!fs::exists(out)) return 0;   // killed before the folder was created
@@ -151,6 +198,8 @@ std::size_t check_folder(const fs::path& out, std::size_t cells) {
       CHECK(slurp(out / n).rfind("summary of ", 0) == 0);
     } else if (n == "case.toml") {
       CHECK(!slurp(out / n).empty());
+    } else if (n == "collisions.d" || n == "trajectories.d") {
+      check_segments(out, n);
     } else if (n == "checkpoint.h5") {
       // Written at the end (and on a stop): complete, with the step it continues after.
       const H5Contents c = open_h5(out / n);
@@ -173,9 +222,9 @@ std::size_t check_folder(const fs::path& out, std::size_t cells) {
 TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave only complete files") {
   REQUIRE_MESSAGE(fs::exists(sluice_exe()), "sluice executable missing: " << sluice_exe().string());
   TempDir dir("crash");
-  // The seed scene, 40 fluid steps with a snapshot (and rewritten records and indices) after each,
-  // every particle tracked: the rewrites of trajectories.h5 grow to 6 MB and take a good share of
-  // the run, so that kills land in writes.
+  // The seed scene, 40 fluid steps with a snapshot (a record segment each and rewritten indices)
+  // after each, 3000 particles tracked, so that kills land in writes; the end's merge of 6 MB of
+  // trajectories is a window for kills too.
   std::string c = shipped_case("sudden_expansion");
   c = with_key(c, "run", "t_end", "4.0e-3");
   c = with_key(c, "run", "output_interval", "1.0e-4");
@@ -193,18 +242,22 @@ TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave 
   CHECK(check_folder(full, cells) == 41);
   CHECK(fs::exists(full / "summary.json"));
   for (const auto& e : fs::directory_iterator(full)) CHECK(e.path().extension() != ".tmp");
+  // The segments are merged into collisions.h5 and trajectories.h5 at the end, and removed.
+  CHECK(!fs::exists(full / "collisions.d"));
+  CHECK(!fs::exists(full / "trajectories.d"));
 
   // Delays spread over the run's length (a few seconds); which phase each lands in varies with
   // the machine, which the checks do not depend on.
   std::mt19937 gen(14);
   std::uniform_int_distribution<int> ms(0, 2500);
-  std::size_t killed = 0, snapshots = 0, restarted = 0;
+  std::size_t killed = 0, snapshots = 0, restarted = 0, with_segments = 0;
   for (int k = 0; k < 10; ++k) {
     const fs::path out = dir.path() / ("out_" + std::to_string(k));
     const auto delay = std::chrono::milliseconds(ms(gen));
     INFO("kill " << k << " after " << delay.count() << " ms");
     killed += run_and_kill(case_file, out, delay) ? 1 : 0;
     snapshots += check_folder(out, cells);
+    with_segments += fs::exists(out / "collisions.d") ? 1 : 0;
     // A killed run with a checkpoint (one every 10 steps) continues from it, in its folder, to the
     // uninterrupted run's data: every HDF5 file bit for bit, the XDMF indices byte for byte.
     if (!fs::exists(out / "checkpoint.h5") || fs::exists(out / "summary.json")) continue;
@@ -221,5 +274,5 @@ TEST_CASE("crash-safe output: runs killed with SIGKILL at random instants leave 
     }
   }
   MESSAGE(killed << " of 10 runs were killed while running; " << snapshots << " snapshots checked in them; "
-                 << restarted << " continued from their checkpoints");
+                 << restarted << " continued from their checkpoints; " << with_segments << " left record segments");
 }
