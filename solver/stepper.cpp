@@ -395,9 +395,9 @@ void load_coupling_summary(const StateArchive& a, CouplingRunSummary& c, bool& w
 }
 
 /// The state after the last step that passed the checks, everything but the records (they only
-/// grow: kept by their lengths, and read from the recorders, which hold at least those not yet
-/// in a segment, when a checkpoint is written). It is what every checkpoint writes: at a checkpoint time, at a
-/// stop, at the end, and after a failed step (the state before it).
+/// grow: kept by their lengths; a checkpoint takes those not yet in a segment from the
+/// recorders). It is what every checkpoint writes: at a checkpoint time, at a stop, at the end,
+/// and after a failed step (the state before it).
 struct LastGood {
   StateArchive state;
   RunRecords::Marks marks;
@@ -510,15 +510,15 @@ class RunBook {
       const StateArchive& a = *opt_.restart;
       kind.load(a);
       records_.load_state(a);
+      if (out_) out_->load_state(a);
+      load_summary(a, sum_);
       if (out_) {
         Phase timer(sum_.wall_output);
         std::vector<std::filesystem::path> elsewhere;
         if (opt_.restart_folder) elsewhere.push_back(*opt_.restart_folder);
         if (a.text.count("records/folder") > 0) elsewhere.emplace_back(a.string("records/folder"));
         records_.resume(elsewhere);
-        out_->load_state(a);
       }
-      load_summary(a, sum_);
       wall_before_ = sum_.wall_total;
       t = a.scalar("meta/time");
       first = a.count("meta/step") + 1;

@@ -122,7 +122,7 @@ std::size_t check_segments(const fs::path& out, const std::string& dir) {
   for (const std::string& n : files) {
     INFO("segment " << dir << "/" << n);
     if (n.size() > 4 && n.substr(n.size() - 4) == ".tmp") continue;   // an interrupted write
-    CHECK(std::regex_match(n, std::regex("[0-9]{6}\.h5")));
+    CHECK(std::regex_match(n, std::regex(R"([0-9]{6}\.h5)")));
     const H5Contents c = open_h5(out / dir / n);
     std::vector<std::uint64_t> first;
     for (std::size_t g = 0; g < groups.size(); ++g) {
