@@ -132,10 +132,11 @@ FreeDrift with_recorder(const FreeDrift& d, CollisionRecorder* rec) { return Fre
 
 /// What a run records besides snapshots: collision statistics (collisions.h5) and trajectories
 /// (trajectories.h5), both only when an output folder is written. Trajectories are sampled at
-/// t = 0 and after every `every`-th particle step. At every snapshot the records since the last
-/// one are written as a record segment (record_store.hpp) and forgotten; at the end of the run
-/// (also a stopped one) the segments are merged into the two files. A checkpoint holds only the
-/// records not yet in a segment, the others by their number.
+/// t = 0 and after every `every`-th particle step. At every snapshot and every checkpoint the
+/// records since the last segment are written as a record segment (record_store.hpp) and
+/// forgotten; at the end of the run (also a stopped one) the segments are merged into the two
+/// files. A checkpoint holds only the records not yet in a segment (after a failed step), the
+/// others by their number.
 class RunRecords {
  public:
   RunRecords(Scene& sc, const RunOptions& opt) : every_(std::max<std::uint64_t>(1, sc.track_every)) {
@@ -180,15 +181,15 @@ class RunRecords {
   void after_step(std::uint64_t k, double t, const ParticleStore& s) {
     if (trajectories_ && k % every_ == 0) trajectories_->sample(t, s);
   }
-  /// The records held into a new segment each; they are forgotten.
-  void flush() {
-    if (!collision_store_ && !trajectory_store_) return;
-    if (collision_store_) {
+  /// The records held into a new segment each (none for a kind with nothing held, unless
+  /// `empty_too`); they are forgotten.
+  void flush(bool empty_too = true) {
+    if (collision_store_ && (empty_too || !collisions_->wall_impacts().empty() || !collisions_->pair_impacts().empty())) {
       make_folder(collision_store_->segment_dir());
       write_collision_segment(collision_store_->next_segment(), *collisions_);
       collisions_->drop_records();
     }
-    if (trajectory_store_) {
+    if (trajectory_store_ && (empty_too || trajectories_->samples() > 0)) {
       make_folder(trajectory_store_->segment_dir());
       trajectories_->write_segment(trajectory_store_->next_segment());
       trajectories_->drop_samples();
@@ -611,9 +612,12 @@ class RunBook {
     good_.t = t;
   }
 
+  /// A checkpoint of the state after the last step, its records first into segments (so that
+  /// the checkpoint holds none of them; every caller has just remembered that step).
   void checkpoint() {
     if (!out_) return;
     Phase timer(sum_.wall_output);
+    records_.flush(false);
     write_last_good();
   }
 

@@ -1,9 +1,8 @@
 // Append-only record files (collisions.h5, trajectories.h5; docs/output.md, section "Record
-// segments"). During a run the records go, snapshot interval by snapshot interval, into segment
+// segments"). During a run the records go, at every snapshot and checkpoint, into segment
 // files NAME.d/NNNNNN.h5 beside NAME.h5, each written once and atomically (atomic_file.hpp) and
 // holding only its interval's rows; at the end of the run they are concatenated once into NAME.h5
-// (atomically) and removed. Each record cost is then a bounded number of writes, whatever the
-// run's length.
+// (atomically) and removed. Each record is so written twice, whatever the run's length.
 //
 // A store is NAME.h5 (the base, optional) and NAME.d/. A table is a group of datasets with the same
 // number of rows (dimension 0): its group carries the row count in an attribute; a segment's group

@@ -280,6 +280,16 @@ TEST_CASE("restart: a run continued past its t_end into another folder ends as a
   REQUIRE(run_sluice("run " + q(c) + " --quiet --output " + q(a), dir.path()).rc == 0);
   const fs::path mid = dir.path() / "mid.h5";
   fs::copy_file(a / sluice::checkpoint_file_name, mid);
+  {
+    // The checkpoint counts the records and holds none: they are in the folder's record files.
+    const sluice::StateArchive m = sluice::read_checkpoint(mid);
+    CHECK(m.count("collisions/wall_first") + m.count("collisions/pair_first") > 0);
+    CHECK(m.counts("collisions/wall_id").empty());
+    CHECK(m.counts("collisions/pair_id_a").empty());
+    CHECK(m.count("trajectories/first") > 0);
+    CHECK(m.doubles("trajectories/time").empty());
+    CHECK(m.string("records/folder") == fs::absolute(a).string());
+  }
   text.replace(text.find("t_end = 0.007"), 13, "t_end = 0.012");
   std::ofstream(c) << text;
   const fs::path full = dir.path() / "full";
