@@ -68,9 +68,12 @@ void predict_fluxes(const FlowView& v, const MomentumSystem& sys, const std::arr
       const double al_old = w * f.alpha_old[c] + (1.0 - w) * f.alpha_old[nb];
       const double u_old_face = f.flux_old[fi] / (rho * al_old * area);
       u_f += tau * (u_old_face - avg(f.u_old[d]));
-      // Relaxation correction: keeps the flux history of the previous outer iteration.
-      const double u_iter_face = flux_iter[fi] / (rho * al_f * area);
-      u_f += (1.0 - r_u) * (u_iter_face - avg(u_iter[d]));
+      // Relaxation correction: keeps the flux history of the previous outer iteration (none
+      // without under-relaxation, PISO's case).
+      if (r_u != 1.0) {
+        const double u_iter_face = flux_iter[fi] / (rho * al_f * area);
+        u_f += (1.0 - r_u) * (u_iter_face - avg(u_iter[d]));
+      }
       flux[fi] = rho * al_f * area * u_f;
     }
   }
