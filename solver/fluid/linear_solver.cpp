@@ -34,10 +34,16 @@ using AnySolver = std::variant<std::monostate, Owned<CgJacobi>, Owned<CgIc>, Own
 
 using ColMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
 
+/// Eigen's LDL^T with its diagonal D readable without a copy (vectorD() returns one).
+struct Ldlt : Eigen::SimplicialLDLT<ColMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> {
+  [[nodiscard]] const Eigen::VectorXd& diagonal() const noexcept { return m_diag; }
+};
+
 /// Sparse direct LDL^T with the pattern analysed once.
 struct Direct {
-  Eigen::SimplicialLDLT<ColMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
+  Ldlt ldlt;
   ColMatrix a;   // the matrix, column-major (for a symmetric matrix: the row-major arrays as they are)
+  Eigen::VectorXd work;   // the permuted right-hand side, kept so that a solve allocates nothing
   bool analysed = false;
 };
 
@@ -197,11 +203,28 @@ void LinearSolver::factorise(const SparseMatrix& a) {
 
 LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   if (params_.method == Method::ldlt) {
-    const Direct& d = impl_->direct;
+    Direct& d = impl_->direct;
     if (!d.analysed) throw std::logic_error("LinearSolver::solve called before compute");
     if (b.size() != d.a.rows()) throw std::invalid_argument("LinearSolver::solve: rhs size mismatch");
     x.resize(b.size());
-    x = d.ldlt.solve(b);
+    // Eigen's solve step by step, without its temporaries: x = P^T L^-T D^-1 L^-1 P b.
+    Eigen::VectorXd& w = impl_->direct.work;
+    w.resize(b.size());
+    const auto& perm = d.ldlt.permutationP().indices();
+    const auto& pinv = d.ldlt.permutationPinv().indices();
+    const Eigen::Index n = b.size();
+    if (perm.size() > 0)
+      for (Eigen::Index i = 0; i < n; ++i) w[perm[i]] = b[i];
+    else
+      w = b;
+    d.ldlt.matrixL().solveInPlace(w);
+    const Eigen::VectorXd& dg = d.ldlt.diagonal();
+    for (Eigen::Index i = 0; i < n; ++i) w[i] *= 1.0 / dg[i];
+    d.ldlt.matrixU().solveInPlace(w);
+    if (pinv.size() > 0)
+      for (Eigen::Index i = 0; i < n; ++i) x[pinv[i]] = w[i];
+    else
+      x = w;
     // Residual without temporaries: the column-major arrays read by rows (symmetric matrix).
     const int* outer = d.a.outerIndexPtr();
     const int* inner = d.a.innerIndexPtr();
