@@ -39,7 +39,6 @@ Coupler::Coupler(const fluid::FluidSolver& fs, const CouplingParams& params, dou
     const auto nc = static_cast<std::size_t>(fs.grid().cells());
     for (int d = 0; d < dim_; ++d) {
       cell_j_[d].assign(nc, 0.0);
-      if (params_.semi_implicit) u_old_[d].assign(nc, 0.0);
     }
     cell_vol_.assign(nc, 0.0);
     cell_b_.assign(nc, 0.0);   // semi-implicit: the matrix coefficient; explicit: the gain check
@@ -75,6 +74,7 @@ void Coupler::ensure_weights(const ParticleStore& s) {
   if (weights_current_ && transfer_.size() == s.size()) return;
   transfer_.update(s);
   weights_current_ = true;
+  uf_current_ = unew_current_ = false;
 }
 
 ExchangeStats Coupler::initialise(fluid::FluidSolver& fs, ParticleStore& s) {
@@ -100,10 +100,28 @@ void Coupler::gather(fluid::FluidSolver& fs, ParticleStore& s) {
   resize(s.size());
   ensure_weights(s);
   const fluid::FluidFields& f = fs.fields();
-  for (int d = 0; d < dim_; ++d) transfer_.interpolate(f.u[d], s.u_f[d]);
+  const std::size_t n = s.size();
+  // u_f and alpha_f in one sweep over the weights; after correct() u_f is its interpolation of
+  // the same fluid at the same weights (the same numbers), copied.
+  const fluid::CellArray* fields[Transfer::kMaxFields];
+  double* out[Transfer::kMaxFields];
+  int m = 0;
+  for (int d = 0; d < dim_; ++d) {
+    s.u_f[d].resize(n);
+    if (unew_current_) std::copy(scratch_p_[d].begin(), scratch_p_[d].end(), s.u_f[d].begin());
+    else {
+      fields[m] = &f.u[d];
+      out[m++] = s.u_f[d].data();
+    }
+  }
+  s.alpha_f.resize(n);
+  fields[m] = &f.alpha;
+  out[m++] = s.alpha_f.data();
+  transfer_.interpolate_many(fields, out, m);
   for (int d = dim_; d < 3; ++d)   // out of the plane: zero, written once (the store keeps it)
     if (s.u_f[d].size() != s.size()) s.u_f[d].assign(s.size(), 0.0);
-  transfer_.interpolate(f.alpha, s.alpha_f);
+  unew_current_ = false;
+  uf_current_ = true;
   if (buoyancy_) pressure_accel(fs, s);
   if (want_accel_ || want_vorticity_) {
     fluid_derived(fs);
@@ -222,10 +240,32 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
   const double dt = fs.params().dt;
   dt_ = dt;
 
-  // Volume: alpha_f^{n+1}.
+  // Volume (alpha_f^{n+1}), the drag reaction's explicit part and the implicit coefficient in
+  // one sweep over the weights. kappa_i = 1 - exp(-lambda), the particle's sensitivity to the
+  // fluid velocity over the step; kappa_m_i that of its drag impulse (times alpha_i with
+  // pressure_drag: the drag's own share).
   for (std::size_t i = 0; i < n; ++i) volume_[i] = sphere_volume(s.d[i]);
-  std::fill(cell_vol_.begin(), cell_vol_.end(), 0.0);
-  transfer_.deposit(volume_.data(), cell_vol_);
+  for (std::size_t i = 0; i < n; ++i) {
+    kappa_[i] = -std::expm1(-lambda_step_[i]);
+    kappa_m_[i] = kappa_[i] * rho_p_ * volume_[i] * (pressure_drag_ ? share_[i] : 1.0);
+  }
+  if (pressure_drag_ && rho_added_ > 0.0)   // the added mass's share of the sensitivity (coupler.hpp)
+    for (std::size_t i = 0; i < n; ++i)
+      kappa_m_[i] = kappa_[i] * volume_[i] * (share_[i] * rho_p_ - (1.0 - share_[i]) * rho_added_);
+  {
+    const double* values[Transfer::kMaxFields] = {volume_.data(), kappa_m_.data()};
+    fluid::CellArray* cells[Transfer::kMaxFields] = {&cell_vol_, &cell_b_};
+    int m = 2;
+    for (int d = 0; d < dim_; ++d) {
+      values[m] = j_step_[d].data();
+      cells[m++] = &cell_j_[d];
+    }
+    if (m <= Transfer::kMaxFields) transfer_.deposit_many(values, cells, m);
+    else {   // 3D: five sums
+      transfer_.deposit_many(values, cells, 2);
+      transfer_.deposit_many(values + 2, cells + 2, m - 2);
+    }
+  }
   if (f.alpha_raw.size() != static_cast<std::size_t>(nc)) f.alpha_raw.assign(static_cast<std::size_t>(nc), 1.0);
   std::size_t floored = 0;
   double min_alpha = 1.0;
@@ -241,22 +281,6 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
   st.floored_cells = floored;
   st.min_alpha = min_alpha;
 
-  // Drag reaction, explicit part.
-  for (int d = 0; d < dim_; ++d) {
-    std::fill(cell_j_[d].begin(), cell_j_[d].end(), 0.0);
-    transfer_.deposit(j_step_[d].data(), cell_j_[d]);
-  }
-  // kappa_i = 1 - exp(-lambda), the particle's sensitivity to the fluid velocity over the step;
-  // kappa_m_i that of its drag impulse (times alpha_i with pressure_drag: the drag's own share).
-  for (std::size_t i = 0; i < n; ++i) {
-    kappa_[i] = -std::expm1(-lambda_step_[i]);
-    kappa_m_[i] = kappa_[i] * rho_p_ * volume_[i] * (pressure_drag_ ? share_[i] : 1.0);
-  }
-  if (pressure_drag_ && rho_added_ > 0.0)   // the added mass's share of the sensitivity (coupler.hpp)
-    for (std::size_t i = 0; i < n; ++i)
-      kappa_m_[i] = kappa_[i] * volume_[i] * (share_[i] * rho_p_ - (1.0 - share_[i]) * rho_added_);
-  std::fill(cell_b_.begin(), cell_b_.end(), 0.0);
-  transfer_.deposit(kappa_m_.data(), cell_b_);
   if (!params_.semi_implicit) {
     // The explicit reaction's amplification factor per cell (coupler.hpp): G_c + kappa_c, with
     // G_c = sum w kappa_m / m_f,c and kappa_c = sum w m kappa / sum w m (sum w m = rho_p times the
@@ -282,9 +306,19 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
     }
   }
   if (params_.semi_implicit) {
-    for (int d = 0; d < dim_; ++d) {
-      u_old_[d] = f.u[d];
-      transfer_.interpolate(u_old_[d], u_old_at_p_[d]);
+    // The fluid of t^n at the particles: what the last gather put into u_f, if nothing has moved
+    // since (the same weights and fluid), else interpolated.
+    for (int d = 0; d < dim_; ++d) u_old_at_p_[d].resize(n);
+    if (uf_current_) {
+      for (int d = 0; d < dim_; ++d) std::copy(s.u_f[d].begin(), s.u_f[d].end(), u_old_at_p_[d].begin());
+    } else {
+      const fluid::CellArray* fields[3];
+      double* out[3];
+      for (int d = 0; d < dim_; ++d) {
+        fields[d] = &f.u[d];
+        out[d] = u_old_at_p_[d].data();
+      }
+      transfer_.interpolate_many(fields, out, dim_);
     }
   }
 #pragma omp parallel for schedule(static) if (n >= kParallelParticles)
@@ -301,6 +335,7 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
 void Coupler::correct(const fluid::FluidSolver& fs, ParticleStore& s, ExchangeStats& st) {
   grad_p_ = nullptr;   // the fluid step has changed the pressure
   derived_current_ = false;   // and the velocity
+  uf_current_ = unew_current_ = false;
   if (!feedback()) return;
   const fluid::Grid& g = fs.grid();
   const fluid::FluidFields& f = fs.fields();
@@ -317,8 +352,18 @@ void Coupler::correct(const fluid::FluidSolver& fs, ParticleStore& s, ExchangeSt
     st.to_fluid[d] = sum;
   }
   if (params_.semi_implicit) {
+    {
+      const fluid::CellArray* fields[3];
+      double* out[3];
+      for (int d = 0; d < dim_; ++d) {
+        scratch_p_[d].resize(transfer_.size());
+        fields[d] = &f.u[d];
+        out[d] = scratch_p_[d].data();
+      }
+      transfer_.interpolate_many(fields, out, dim_);
+      unew_current_ = scratch_p_[0].size() == transfer_.size();
+    }
     for (int d = 0; d < dim_; ++d) {
-      transfer_.interpolate(f.u[d], scratch_p_[d]);
       double* u = s.u[d].data();
       const double* un = scratch_p_[d].data();
       const double* uo = u_old_at_p_[d].data();
@@ -374,7 +419,7 @@ std::size_t Coupler::bytes() const noexcept {
   const auto add = [&](const auto& v) { b += v.capacity() * sizeof(double); };
   for (int d = 0; d < 3; ++d) {
     add(j_step_[d]); add(u_old_at_p_[d]); add(scratch_p_[d]); add(accel_[d]);
-    add(cell_j_[d]); add(u_old_[d]); add(drag_prev_[d]); add(x_step_[d]); add(cell_dudt_[d]); add(cell_omega_[d]);
+    add(cell_j_[d]); add(drag_prev_[d]); add(x_step_[d]); add(cell_dudt_[d]); add(cell_omega_[d]);
   }
   for (const auto& v : grad_u_) add(v);
   add(volume_); add(lambda_step_); add(kappa_m_); add(kappa_); add(cell_b_); add(cell_vol_); add(cell_kappa_mass_); add(share_);

@@ -123,7 +123,10 @@ class Coupler {
   void gather(fluid::FluidSolver& fs, ParticleStore& s);
   /// The particles have moved (after a drift): the weights are recomputed at the next gather or
   /// deposit, and only then (an update costs about twenty interpolations).
-  void moved() noexcept { weights_current_ = false; }
+  void moved() noexcept {
+    weights_current_ = false;
+    uf_current_ = unew_current_ = false;
+  }
 
   /// Start of a fluid step: zero the accumulated drag impulses (and, with pressure_drag, freeze
   /// the drag share at the current alpha_f and recompute the pressure-gradient acceleration).
@@ -170,6 +173,11 @@ class Coupler {
   double dt_ = 0.0;
   Transfer transfer_;
   bool weights_current_ = false;
+  // What the fluid changes between deposit() and correct() only (as grad_p_ and the derived
+  // fields assume): the store's u_f is the fluid of t^n at the current weights since the last
+  // gather (deposit takes it as u_old_at_p_ instead of interpolating the same numbers again), and
+  // scratch_p_ is the fluid of t^n+1 there since correct() (the next gather copies it into u_f).
+  bool uf_current_ = false, unew_current_ = false;
   // Per particle.
   std::array<std::vector<double>, 3> j_step_;   ///< drag impulse of the step
   std::vector<double> lambda_step_, kappa_m_, kappa_, volume_;
@@ -179,7 +187,7 @@ class Coupler {
   DoubleArray share_;                                    ///< alpha_f frozen over the step (pressure_drag) [-]
   std::array<std::vector<double>, 3> x_step_;            ///< added-mass and lift impulse of the step (extra_split_)
   // Per cell.
-  std::array<fluid::CellArray, 3> cell_j_, u_old_;
+  std::array<fluid::CellArray, 3> cell_j_;
   fluid::CellArray cell_b_, cell_vol_;
   fluid::CellArray cell_kappa_mass_;   ///< explicit reaction with pressure_drag: sum w m kappa (gain check)
   std::array<fluid::CellArray, 3> cell_dudt_, cell_omega_;   ///< Du_f/Dt, curl u_f (added mass, lift)

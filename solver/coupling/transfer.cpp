@@ -188,14 +188,20 @@ void Transfer::update(const ParticleStore& s) {
     scratch_w_.resize(scratch);
   }
   begin_.resize(np + 1);
+  runs_.resize(3 * np);
   const bool par = np >= parallel_from;
 
-  // Pass 1: entry count of each particle (product of its per-axis runs), then an exclusive scan.
+  // Pass 1: the per-axis runs (kept for pass 2) and the entry count of each particle (their
+  // product), then an exclusive scan.
   begin_[0] = 0;
 #pragma omp parallel for schedule(static) if (par)
   for (std::size_t i = 0; i < np; ++i) {
     std::size_t m = 1;
-    for (int d = 0; d < 3; ++d) m *= static_cast<std::size_t>(axis_run(d, s.x[d][i]).count);
+    for (int d = 0; d < 3; ++d) {
+      const AxisRun r = axis_run(d, s.x[d][i]);
+      runs_[3 * i + static_cast<std::size_t>(d)] = r;
+      m *= static_cast<std::size_t>(r.count);
+    }
     begin_[i + 1] = m;
   }
   for (std::size_t i = 0; i < np; ++i) begin_[i + 1] += begin_[i];
@@ -218,7 +224,7 @@ void Transfer::update(const ParticleStore& s) {
     for (std::size_t i = 0; i < np; ++i) {
       std::array<int, 3> m{};
       for (int d = 0; d < 3; ++d) {
-        const AxisRun r = axis_run(d, s.x[d][i]);
+        const AxisRun& r = runs_[3 * i + static_cast<std::size_t>(d)];
         m[d] = r.count;
         axis_weights(d, r, ac[d], aw[d]);
       }
@@ -251,6 +257,16 @@ void Transfer::update(const ParticleStore& s) {
   }
   stranded_ = stranded;
 
+  // The transpose serves the parallel deposition; a serial one scatters in particle order.
+  transposed_ = false;
+  if (par) build_transpose();
+}
+
+void Transfer::build_transpose() const {
+  const std::size_t np = size();
+  const std::size_t ne = cell_.size();
+  const int threads = std::max(1, omp_get_max_threads());
+  const bool par = np >= parallel_from;
   // Transpose: stable counting sort of the entries by cell with a fixed chunking of the
   // particles, so a cell's entries are in particle order whatever the thread count.
   const std::size_t nc = static_cast<std::size_t>(cells_);
@@ -289,6 +305,7 @@ void Transfer::update(const ParticleStore& s) {
       }
     }
   }
+  transposed_ = true;
 }
 
 void Transfer::interpolate_to(const fluid::CellArray& field, double* out) const {
@@ -301,8 +318,65 @@ void Transfer::interpolate_to(const fluid::CellArray& field, double* out) const 
   }
 }
 
+void Transfer::interpolate_many(const fluid::CellArray* const* field, double* const* out, int m) const {
+  const std::size_t np = size();
+  if (m < 1 || m > kMaxFields) throw std::invalid_argument("coupling transfer: interpolate_many takes 1 to 4 fields");
+  const double* f[kMaxFields] = {};
+  for (int k = 0; k < m; ++k) f[k] = field[k]->data();
+#pragma omp parallel for schedule(static) if (np >= parallel_from)
+  for (std::size_t i = 0; i < np; ++i) {
+    double acc[kMaxFields] = {0.0, 0.0, 0.0, 0.0};
+    for (std::size_t e = begin_[i]; e < begin_[i + 1]; ++e) {
+      const double w = w_[e];
+      const int c = cell_[e];
+      for (int k = 0; k < m; ++k) acc[k] += w * f[k][c];
+    }
+    for (int k = 0; k < m; ++k) out[k][i] = acc[k];
+  }
+}
+
+void Transfer::deposit_many(const double* const* value, fluid::CellArray* const* cell, int m) const {
+  const std::size_t nc = static_cast<std::size_t>(cells_);
+  if (m < 1 || m > kMaxFields) throw std::invalid_argument("coupling transfer: deposit_many takes 1 to 4 values");
+  const double* v[kMaxFields] = {};
+  double* out[kMaxFields] = {};
+  for (int k = 0; k < m; ++k) {
+    v[k] = value[k];
+    cell[k]->assign(nc, 0.0);
+    out[k] = cell[k]->data();
+  }
+  const std::size_t np = size();
+  if (np < parallel_from) {
+    // Serial: each cell accumulates its terms in particle-index order starting from +0, the
+    // additions of deposit()'s per-cell sum (0 + sum: the same bits).
+    for (std::size_t i = 0; i < np; ++i) {
+      double vi[kMaxFields];
+      for (int k = 0; k < m; ++k) vi[k] = v[k][i];
+      for (std::size_t e = begin_[i]; e < begin_[i + 1]; ++e) {
+        const double w = w_[e];
+        const int c = cell_[e];
+        for (int k = 0; k < m; ++k) out[k][c] += w * vi[k];
+      }
+    }
+    return;
+  }
+  if (!transposed_) build_transpose();
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (cbegin_[c] == cbegin_[c + 1]) continue;
+    double acc[kMaxFields] = {0.0, 0.0, 0.0, 0.0};
+    for (std::size_t e = cbegin_[c]; e < cbegin_[c + 1]; ++e) {
+      const double w = tw_[e];
+      const std::uint32_t p = tp_[e];
+      for (int k = 0; k < m; ++k) acc[k] += w * v[k][p];
+    }
+    for (int k = 0; k < m; ++k) out[k][c] += acc[k];
+  }
+}
+
 void Transfer::deposit(const double* value, fluid::CellArray& cell) const {
   const std::size_t nc = static_cast<std::size_t>(cells_);
+  if (!transposed_) build_transpose();
   // Parallel over cells: each cell's sum runs in its fixed (particle-index) order, on one thread.
 #pragma omp parallel for schedule(static) if (size() >= parallel_from)
   for (std::size_t c = 0; c < nc; ++c) {
@@ -317,7 +391,8 @@ std::size_t Transfer::bytes() const noexcept {
   std::size_t b = begin_.capacity() * sizeof(std::size_t) + cell_.capacity() * sizeof(int) +
                   w_.capacity() * sizeof(double) + cbegin_.capacity() * sizeof(std::size_t) +
                   tp_.capacity() * sizeof(std::uint32_t) + tw_.capacity() * sizeof(double) +
-                  counts_.capacity() * sizeof(std::uint32_t) + scratch_cell_.capacity() * sizeof(int) +
+                  counts_.capacity() * sizeof(std::uint32_t) + runs_.capacity() * sizeof(AxisRun) +
+                  scratch_cell_.capacity() * sizeof(int) +
                   scratch_w_.capacity() * sizeof(double) + solid_.capacity();
   for (const auto& v : bucket_) b += v.capacity() * sizeof(int);
   for (const auto& f : xf_) b += f.capacity() * sizeof(double);

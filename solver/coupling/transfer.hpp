@@ -75,10 +75,18 @@ class Transfer {
   }
   /// The same into out[0 .. size()).
   void interpolate_to(const fluid::CellArray& field, double* out) const;
+  /// Interpolation of up to kMaxFields fields in one sweep over the weights: out[k][i] =
+  /// sum_c w_ic field[k][c], each sum in the same order as interpolate_to (the same bits).
+  static constexpr int kMaxFields = 4;
+  void interpolate_many(const fluid::CellArray* const* field, double* const* out, int m) const;
   /// Deposition: cell[c] += sum_i w_ic value[i] (value has size() entries, cell has grid cells).
   /// Deterministic: each cell's contributions are summed in particle-index order, then added, so
   /// the result is bitwise the same for any thread count.
   void deposit(const double* value, fluid::CellArray& cell) const;
+  /// Deposition of up to kMaxFields values in one sweep: cell[k][c] = sum_i w_ic value[k][i] (the
+  /// cells are overwritten; bitwise deposit() into zeroed cells). Below kParallelParticles it
+  /// scatters in particle order and needs no transpose.
+  void deposit_many(const double* const* value, fluid::CellArray* const* cell, int m) const;
 
   /// Number of (particle, cell) weight entries, bytes held (for memory reports).
   [[nodiscard]] std::size_t entries() const noexcept { return cell_.size(); }
@@ -114,6 +122,9 @@ class Transfer {
   [[nodiscard]] int cell_of(int d, double s) const noexcept;            ///< cell holding s, clamped
   [[nodiscard]] double face_unwrapped(int d, long j) const noexcept;    ///< periodic axes
   [[nodiscard]] int nearest_fluid(const Vec3d& x) const noexcept;
+  /// The cell-major transpose of the weights (built by update() for a parallel deposition, else
+  /// on the first deposit() after it).
+  void build_transpose() const;
 
   int dim_;
   double h_;
@@ -131,10 +142,13 @@ class Transfer {
   std::vector<std::size_t> begin_;   // particle -> first entry (size n + 1)
   std::vector<int> cell_;            // entry -> cell
   std::vector<double> w_;            // entry -> weight
-  std::vector<std::size_t> cbegin_;  // cell -> first transposed entry (size cells + 1)
-  std::vector<std::uint32_t> tp_;    // transposed entry -> particle
-  std::vector<double> tw_;           // transposed entry -> weight
-  std::vector<std::uint32_t> counts_;  // per-chunk histograms (chunks x cells)
+  // The transpose (mutable: built on demand by the const deposit()).
+  mutable std::vector<std::size_t> cbegin_;  // cell -> first transposed entry (size cells + 1)
+  mutable std::vector<std::uint32_t> tp_;    // transposed entry -> particle
+  mutable std::vector<double> tw_;           // transposed entry -> weight
+  mutable std::vector<std::uint32_t> counts_;  // per-chunk histograms (chunks x cells)
+  mutable bool transposed_ = false;
+  std::vector<AxisRun> runs_;        // per particle and axis (3 n): pass 1's runs, reused by pass 2
   std::vector<int> scratch_cell_;    // per-thread 1D cells (threads x sum n[d])
   std::vector<double> scratch_w_;    // per-thread 1D weights
   std::size_t stranded_ = 0;
