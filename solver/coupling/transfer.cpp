@@ -68,13 +68,6 @@ int Transfer::cell_of(int d, double s) const noexcept {
   return i;
 }
 
-double Transfer::face_unwrapped(int d, long j) const noexcept {
-  const long n = n_[d];
-  const long q = floor_div(j, n);
-  const double len = xf_[d][n] - xf_[d][0];
-  return xf_[d][j - q * n] + static_cast<double>(q) * len;
-}
-
 Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
   const int n = n_[d];
   if (n == 1) return {x, 0, 0, 1};   // one cell (the z axis in 2D): all the mass, weight 1
@@ -113,15 +106,28 @@ void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const
     // Unwrapped cells from first to last (the one holding x + h); a cell seen twice (support
     // longer than the axis) accumulates into its one entry. Each face's F is evaluated once and
     // shared by the two cells it bounds (w = F(b) - F(a), the same numbers as cell_weight).
+    // Unwrapped face j = q n + jj (0 <= jj < n) stepped along without divisions: the same
+    // integers, hence the same face coordinates, as a floor division per face.
+    const long q0 = floor_div(r.first, n);
+    long jj = r.first - q0 * n;
     for (int e = 0; e < r.count; ++e) {
-      const long j = r.first + e;
-      cell[e] = static_cast<int>(j - floor_div(j, n) * n);
+      cell[e] = static_cast<int>(jj);
+      if (++jj == n) jj = 0;
     }
-    double f_lo = tent_cumulative(x, h_, face_unwrapped(d, r.first));
+    const double* xf = xf_[d].data();
+    long q = q0;
+    jj = r.first - q0 * n;
+    double f_lo = tent_cumulative(x, h_, xf[jj] + static_cast<double>(q) * len);
+    int k = 0;   // (j - first) mod n
     for (long j = r.first; j <= r.last; ++j) {
-      const double f_hi = tent_cumulative(x, h_, face_unwrapped(d, j + 1));
-      w[(j - r.first) % n] += f_hi - f_lo;
+      if (++jj == n) {
+        jj = 0;
+        ++q;
+      }
+      const double f_hi = tent_cumulative(x, h_, xf[jj] + static_cast<double>(q) * len);
+      w[k] += f_hi - f_lo;
       f_lo = f_hi;
+      if (++k == n) k = 0;
     }
     return;
   }
@@ -319,19 +325,34 @@ void Transfer::interpolate_to(const fluid::CellArray& field, double* out) const 
 }
 
 void Transfer::interpolate_many(const fluid::CellArray* const* field, double* const* out, int m) const {
-  const std::size_t np = size();
   if (m < 1 || m > kMaxFields) throw std::invalid_argument("coupling transfer: interpolate_many takes 1 to 4 fields");
   const double* f[kMaxFields] = {};
   for (int k = 0; k < m; ++k) f[k] = field[k]->data();
+  // The field count as a template argument keeps the sums in registers.
+  switch (m) {
+    case 1: interpolate_fixed<1>(f, out); break;
+    case 2: interpolate_fixed<2>(f, out); break;
+    case 3: interpolate_fixed<3>(f, out); break;
+    default: interpolate_fixed<4>(f, out); break;
+  }
+}
+
+template <int M>
+void Transfer::interpolate_fixed(const double* const* f, double* const* out) const {
+  const std::size_t np = size();
+  const std::size_t* begin = begin_.data();
+  const int* cell = cell_.data();
+  const double* wt = w_.data();
 #pragma omp parallel for schedule(static) if (np >= parallel_from)
   for (std::size_t i = 0; i < np; ++i) {
-    double acc[kMaxFields] = {0.0, 0.0, 0.0, 0.0};
-    for (std::size_t e = begin_[i]; e < begin_[i + 1]; ++e) {
-      const double w = w_[e];
-      const int c = cell_[e];
-      for (int k = 0; k < m; ++k) acc[k] += w * f[k][c];
+    double acc[M];
+    for (int k = 0; k < M; ++k) acc[k] = 0.0;
+    for (std::size_t e = begin[i]; e < begin[i + 1]; ++e) {
+      const double w = wt[e];
+      const int c = cell[e];
+      for (int k = 0; k < M; ++k) acc[k] += w * f[k][c];
     }
-    for (int k = 0; k < m; ++k) out[k][i] = acc[k];
+    for (int k = 0; k < M; ++k) out[k][i] = acc[k];
   }
 }
 
@@ -345,32 +366,47 @@ void Transfer::deposit_many(const double* const* value, fluid::CellArray* const*
     cell[k]->assign(nc, 0.0);
     out[k] = cell[k]->data();
   }
+  switch (m) {
+    case 1: deposit_fixed<1>(v, out); break;
+    case 2: deposit_fixed<2>(v, out); break;
+    case 3: deposit_fixed<3>(v, out); break;
+    default: deposit_fixed<4>(v, out); break;
+  }
+}
+
+template <int M>
+void Transfer::deposit_fixed(const double* const* v, double* const* out) const {
   const std::size_t np = size();
   if (np < parallel_from) {
     // Serial: each cell accumulates its terms in particle-index order starting from +0, the
     // additions of deposit()'s per-cell sum (0 + sum: the same bits).
+    const std::size_t* begin = begin_.data();
+    const int* cell = cell_.data();
+    const double* wt = w_.data();
     for (std::size_t i = 0; i < np; ++i) {
-      double vi[kMaxFields];
-      for (int k = 0; k < m; ++k) vi[k] = v[k][i];
-      for (std::size_t e = begin_[i]; e < begin_[i + 1]; ++e) {
-        const double w = w_[e];
-        const int c = cell_[e];
-        for (int k = 0; k < m; ++k) out[k][c] += w * vi[k];
+      double vi[M];
+      for (int k = 0; k < M; ++k) vi[k] = v[k][i];
+      for (std::size_t e = begin[i]; e < begin[i + 1]; ++e) {
+        const double w = wt[e];
+        const int c = cell[e];
+        for (int k = 0; k < M; ++k) out[k][c] += w * vi[k];
       }
     }
     return;
   }
   if (!transposed_) build_transpose();
+  const std::size_t nc = static_cast<std::size_t>(cells_);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < nc; ++c) {
     if (cbegin_[c] == cbegin_[c + 1]) continue;
-    double acc[kMaxFields] = {0.0, 0.0, 0.0, 0.0};
+    double acc[M];
+    for (int k = 0; k < M; ++k) acc[k] = 0.0;
     for (std::size_t e = cbegin_[c]; e < cbegin_[c + 1]; ++e) {
       const double w = tw_[e];
       const std::uint32_t p = tp_[e];
-      for (int k = 0; k < m; ++k) acc[k] += w * v[k][p];
+      for (int k = 0; k < M; ++k) acc[k] += w * v[k][p];
     }
-    for (int k = 0; k < m; ++k) out[k][c] += acc[k];
+    for (int k = 0; k < M; ++k) out[k][c] += acc[k];
   }
 }
 

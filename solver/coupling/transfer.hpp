@@ -120,11 +120,14 @@ class Transfer {
   /// Fills the run's cell indices along d and their 1D weights (folded or wrapped).
   void axis_weights(int d, const AxisRun& r, int* cell, double* w) const noexcept;
   [[nodiscard]] int cell_of(int d, double s) const noexcept;            ///< cell holding s, clamped
-  [[nodiscard]] double face_unwrapped(int d, long j) const noexcept;    ///< periodic axes
   [[nodiscard]] int nearest_fluid(const Vec3d& x) const noexcept;
   /// The cell-major transpose of the weights (built by update() for a parallel deposition, else
   /// on the first deposit() after it).
   void build_transpose() const;
+  template <int M>
+  void interpolate_fixed(const double* const* f, double* const* out) const;
+  template <int M>
+  void deposit_fixed(const double* const* v, double* const* out) const;
 
   int dim_;
   double h_;
