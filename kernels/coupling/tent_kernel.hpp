@@ -37,15 +37,16 @@ namespace sluice::coupling {
 /// Cumulative integral F(s) of the tent centred at x: 0 below x - h, 1 above x + h [-].
 /// Exactly 0 and 1 outside the support, so a cell that holds the whole support gets w = 1 exactly.
 [[nodiscard]] inline double tent_cumulative(double x, double h, double s) noexcept {
+  // Both quadratics evaluated, the piece chosen by selects (no branches to mispredict: a
+  // particle's faces fall on different pieces); the same operations per piece as branching.
   const double t = (s - x) / h;
-  if (t <= -1.0) return 0.0;
-  if (t >= 1.0) return 1.0;
-  if (t <= 0.0) {
-    const double u = 1.0 + t;
-    return 0.5 * u * u;
-  }
-  const double u = 1.0 - t;
-  return 1.0 - 0.5 * u * u;
+  const double a = 1.0 + t, b = 1.0 - t;
+  const double rise = 0.5 * a * a;
+  const double fall = 1.0 - 0.5 * b * b;
+  double f = t <= 0.0 ? rise : fall;
+  f = t <= -1.0 ? 0.0 : f;
+  f = t >= 1.0 ? 1.0 : f;
+  return f;
 }
 
 /// Mass of the tent centred at x with half-width h inside [a, b] (a <= b) [-].
