@@ -1203,6 +1203,15 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
     const double phi = (4.0 * std::numbers::pi / 3.0) * sum_r3 / (dom_.length(0) * dom_.length(1) * dom_.length(2));
     const double ref = params_.neighbor_skin_phi;
     skin_scale_ = (ref > 0.0 && phi > 0.0 && phi < ref) ? std::min(2.0, std::cbrt(ref / phi)) : 1.0;
+    // Sub-interval skin for dilute systems (CollisionParams::skin_fraction_phi): spheres grown by
+    // their bounds, diameter d (1 + skin_fraction), fill the box as they would at the reference
+    // fraction, phi (1 + f)^3 = phi_ref (1 + skin_fraction)^3 (the edge graph's percolation, which
+    // sets the cluster sizes, depends on that filling), with the Verlet skin's cap of 2 on the
+    // cube root.
+    const double fref = params_.skin_fraction_phi;
+    skin_fraction_ = params_.skin_fraction;
+    if (fref > 0.0 && phi > 0.0 && phi < fref)
+      skin_fraction_ = std::min(2.0, std::cbrt(fref / phi)) * (1.0 + params_.skin_fraction) - 1.0;
   }
   if (r_max_ != rmax) list_ok_ = false;
   r_max_ = rmax;
@@ -1222,7 +1231,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   const double vf = params_.speed_floor * std::sqrt(sum_u2 / static_cast<double>(n_));
   // K from the data: typical pair skin 2 margin v_f h about skin_fraction d_min, and the fastest
   // particle's bound h (v_max + (margin - 1) v_f) at most max_bound_fraction d_min.
-  const double k_typ = boost_ * 2.0 * margin * vf * dt / (params_.skin_fraction * d_min_);
+  const double k_typ = boost_ * 2.0 * margin * vf * dt / (skin_fraction_ * d_min_);
   const double k_max = (vmax + (margin - 1.0) * vf) * dt / (params_.max_bound_fraction * d_min_);
   const double kk = std::ceil(std::max(k_typ, k_max));
   const int K = static_cast<int>(std::clamp(kk, 1.0, static_cast<double>(params_.max_substeps)));

@@ -78,7 +78,8 @@
 //  * Global restart (rare): if a raised bound would break the Verlet-list check, every particle is
 //    restored (to its state from before t_k), the list is rebuilt at t_k with a larger skin and
 //    the sub-interval is redone.
-//  * Sub-intervals: K = ceil(boost * 2 skin_margin v_f dt / (skin_fraction d_min)), also large
+//  * Sub-intervals: K = ceil(boost * 2 skin_margin v_f dt / (skin_fraction d_min)) (skin_fraction
+//    larger below skin_fraction_phi: dilute systems), also large
 //    enough that the fastest particle's bound stays below max_bound_fraction d_min, at most
 //    max_substeps. If a sub-interval's largest cluster is too large (cluster_fraction), the rest
 //    of the drift is re-planned with half the sub-interval length before anything is processed,
@@ -178,6 +179,10 @@ struct CollisionParams {
   /// collisions, so a larger skin saves list builds for little filter work (bench_collision_engine_profile,
   /// phi 0.05, one thread: skin 0.8 / 1.2 / 1.6 / 2.4 d gave 66 / 55 / 52 / 57 ms per drift). 0: off.
   double neighbor_skin_phi = 0.3;
+  /// Below this volume fraction (of the box) the sub-intervals are longer: skin_fraction f becomes
+  /// c (1 + f) - 1 with c = (phi_ref / phi)^(1/3), at most 2, so that the spheres grown by their
+  /// bounds fill the box as at phi_ref (K follows; results do not depend on it). 0: off.
+  double skin_fraction_phi = 0.3;
   int max_substeps = 64;               ///< upper bound on K (splits may go up to 4 max_substeps)
   /// A sub-interval whose largest cluster exceeds max(cluster_floor, cluster_fraction N) particles
   /// is split in two before it is processed (percolating clusters run serially and their local
@@ -481,6 +486,7 @@ class CollisionEngine {
   std::vector<std::uint32_t> roots_, redo_, attempt_, csize_;
   double boost_ = 1.0;  // K multiplier learnt from cluster sizes (see header)
   double skin_scale_ = 1.0;  // Verlet skin factor of this drift (CollisionParams::neighbor_skin_phi)
+  double skin_fraction_ = 0.2;  // skin_fraction of this drift (CollisionParams::skin_fraction_phi)
   std::vector<ClusterStats> cstats_;
   // counted_[r] == stamp_: cluster r's last attempt in this sub-interval finished and its cstats_
   // are in a thread's Scratch::done; when a local restart redoes it or merges it into another
