@@ -53,7 +53,7 @@ Transfer::Transfer(const fluid::Grid& grid, const fluid::Topology& topo, double 
   begin_.assign(1, 0);
 }
 
-int Transfer::cell_of(int d, double s) const noexcept {
+inline int Transfer::cell_of(int d, double s) const noexcept {
   // The cell [f_i, f_{i+1}) holding s, clamped to the axis: from the bucket's cell, walk up
   // while the next face is at or below s, and down while the cell's low face is above s (the
   // bucket index is a rounded guess). Same answer as a binary search over the faces.
@@ -68,7 +68,7 @@ int Transfer::cell_of(int d, double s) const noexcept {
   return i;
 }
 
-Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
+inline Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
   const int n = n_[d];
   if (n == 1) return {x, 0, 0, 1};   // one cell (the z axis in 2D): all the mass, weight 1
   const double lo = xf_[d][0], hi = xf_[d][n], len = hi - lo;
@@ -93,7 +93,7 @@ Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
   return {x, i0, i1, i1 - i0 + 1};
 }
 
-void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const noexcept {
+inline void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const noexcept {
   const int n = n_[d];
   if (n == 1) {
     cell[0] = 0;

@@ -52,6 +52,7 @@ CollisionParams pair_params() {
   CollisionParams cp{{0.9, 0.4}};
   cp.skin_margin = 1.0;           // no room for speed-ups: struck spheres break their bounds
   cp.parallel_min_particles = 0;  // the parallel code paths at this size (256 clusters >= 64)
+  cp.skin_fraction_phi = 0.0;     // K from skin_fraction itself (not the dilute rule): the K = 4 below
   return cp;
 }
 

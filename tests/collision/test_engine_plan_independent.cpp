@@ -92,6 +92,31 @@ TEST_CASE("engine: bitwise identical results for different sub-interval plans (K
   CHECK(test::bitwise_differences(two.store, ref_run.store) == 0);
 }
 
+TEST_CASE("engine: the dilute sub-interval rule (skin_fraction_phi) changes K, not the bits") {
+  SceneSpec sp;
+  sp.cells = {6, 6, 6};  // 864 spheres
+  sp.phi = 0.05;         // below skin_fraction_phi = 0.3: longer sub-intervals by default
+  sp.poly = true;
+  sp.axis = {AxisKind::periodic, AxisKind::walls, AxisKind::periodic};
+  sp.seed = 37;
+  test::Scene sc = test::fcc_scene(sp);
+  CollisionParams on{{0.9, 0.4}};
+  on.tc = 1e-6;
+  on.max_bound_fraction = 10.0;   // K from the skin_fraction rule alone
+  CollisionParams off = on;
+  off.skin_fraction_phi = 0.0;
+  const double dt = 0.5 * sp.d / sp.v;
+  const int steps = 4;
+  const test::EngineRun a = test::run_engine(sc, on, dt, steps, 1);
+  const test::EngineRun b = test::run_engine(sc, off, dt, steps, 1);
+  MESSAGE("sync times: rule on " << total_syncs(a) << ", off " << total_syncs(b) << "; pp=" << a.st.pp_collisions);
+  CHECK(total_syncs(a) < total_syncs(b));   // fewer, longer sub-intervals
+  CHECK(a.st.pp_collisions > 0);            // a colliding scene (not a vacuous comparison)
+  CHECK(a.st.pp_collisions == b.st.pp_collisions);
+  CHECK(a.st.wall_collisions == b.st.wall_collisions);
+  CHECK(test::bitwise_differences(a.store, b.store) == 0);
+}
+
 TEST_CASE("engine: wrap-reach fallback (a long drift across a small periodic box) keeps the trajectory exact") {
   // Positions are wrapped only at the drift's end, and the minimum image (one shift of L) is exact
   // only while no particle has moved more than L / 4 since the last wrap; past that the engine
