@@ -30,7 +30,9 @@
 // Storage: particle-major CSR (cell index, weight per entry) for interpolation, and its transpose,
 // cell-major with the entries of a cell in particle order, built by a stable counting sort with a
 // fixed chunking, so deposition sums each cell's contributions in particle-index order: bitwise the
-// same result for any thread count. Entries on solid cells are kept with weight exactly 0 (the
+// same result for any thread count. The transpose serves the parallel deposition (built by update()
+// from kParallelParticles on, else by the first deposit() that needs it); a serial deposit_many
+// scatters in particle order instead, which adds each cell's terms in the same order. Entries on solid cells are kept with weight exactly 0 (the
 // particle's entry count is then known before its weights are). Buffers only grow: once an
 // update has seen the largest particle and entry counts (and thread count), no call allocates.
 // Units: positions and h in m; weights dimensionless; fields and values in any unit.
