@@ -253,8 +253,8 @@ ExchangeStats Coupler::deposit(fluid::FluidSolver& fs, const ParticleStore& s) {
     for (std::size_t i = 0; i < n; ++i)
       kappa_m_[i] = kappa_[i] * volume_[i] * (share_[i] * rho_p_ - (1.0 - share_[i]) * rho_added_);
   {
-    const double* values[Transfer::kMaxFields] = {volume_.data(), kappa_m_.data()};
-    fluid::CellArray* cells[Transfer::kMaxFields] = {&cell_vol_, &cell_b_};
+    const double* values[5] = {volume_.data(), kappa_m_.data()};   // 2 + up to 3 impulses
+    fluid::CellArray* cells[5] = {&cell_vol_, &cell_b_};
     int m = 2;
     for (int d = 0; d < dim_; ++d) {
       values[m] = j_step_[d].data();
