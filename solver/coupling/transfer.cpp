@@ -53,7 +53,7 @@ Transfer::Transfer(const fluid::Grid& grid, const fluid::Topology& topo, double 
   begin_.assign(1, 0);
 }
 
-int Transfer::cell_of(int d, double s) const noexcept {
+inline int Transfer::cell_of(int d, double s) const noexcept {
   // The cell [f_i, f_{i+1}) holding s, clamped to the axis: from the bucket's cell, walk up
   // while the next face is at or below s, and down while the cell's low face is above s (the
   // bucket index is a rounded guess). Same answer as a binary search over the faces.
@@ -68,14 +68,7 @@ int Transfer::cell_of(int d, double s) const noexcept {
   return i;
 }
 
-double Transfer::face_unwrapped(int d, long j) const noexcept {
-  const long n = n_[d];
-  const long q = floor_div(j, n);
-  const double len = xf_[d][n] - xf_[d][0];
-  return xf_[d][j - q * n] + static_cast<double>(q) * len;
-}
-
-Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
+inline Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
   const int n = n_[d];
   if (n == 1) return {x, 0, 0, 1};   // one cell (the z axis in 2D): all the mass, weight 1
   const double lo = xf_[d][0], hi = xf_[d][n], len = hi - lo;
@@ -100,7 +93,7 @@ Transfer::AxisRun Transfer::axis_run(int d, double x) const noexcept {
   return {x, i0, i1, i1 - i0 + 1};
 }
 
-void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const noexcept {
+inline void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const noexcept {
   const int n = n_[d];
   if (n == 1) {
     cell[0] = 0;
@@ -113,15 +106,28 @@ void Transfer::axis_weights(int d, const AxisRun& r, int* cell, double* w) const
     // Unwrapped cells from first to last (the one holding x + h); a cell seen twice (support
     // longer than the axis) accumulates into its one entry. Each face's F is evaluated once and
     // shared by the two cells it bounds (w = F(b) - F(a), the same numbers as cell_weight).
+    // Unwrapped face j = q n + jj (0 <= jj < n) stepped along without divisions: the same
+    // integers, hence the same face coordinates, as a floor division per face.
+    const long q0 = floor_div(r.first, n);
+    long jj = r.first - q0 * n;
     for (int e = 0; e < r.count; ++e) {
-      const long j = r.first + e;
-      cell[e] = static_cast<int>(j - floor_div(j, n) * n);
+      cell[e] = static_cast<int>(jj);
+      if (++jj == n) jj = 0;
     }
-    double f_lo = tent_cumulative(x, h_, face_unwrapped(d, r.first));
+    const double* xf = xf_[d].data();
+    long q = q0;
+    jj = r.first - q0 * n;
+    double f_lo = tent_cumulative(x, h_, xf[jj] + static_cast<double>(q) * len);
+    int k = 0;   // (j - first) mod n
     for (long j = r.first; j <= r.last; ++j) {
-      const double f_hi = tent_cumulative(x, h_, face_unwrapped(d, j + 1));
-      w[(j - r.first) % n] += f_hi - f_lo;
+      if (++jj == n) {
+        jj = 0;
+        ++q;
+      }
+      const double f_hi = tent_cumulative(x, h_, xf[jj] + static_cast<double>(q) * len);
+      w[k] += f_hi - f_lo;
       f_lo = f_hi;
+      if (++k == n) k = 0;
     }
     return;
   }
@@ -188,14 +194,20 @@ void Transfer::update(const ParticleStore& s) {
     scratch_w_.resize(scratch);
   }
   begin_.resize(np + 1);
+  runs_.resize(3 * np);
   const bool par = np >= parallel_from;
 
-  // Pass 1: entry count of each particle (product of its per-axis runs), then an exclusive scan.
+  // Pass 1: the per-axis runs (kept for pass 2) and the entry count of each particle (their
+  // product), then an exclusive scan.
   begin_[0] = 0;
 #pragma omp parallel for schedule(static) if (par)
   for (std::size_t i = 0; i < np; ++i) {
     std::size_t m = 1;
-    for (int d = 0; d < 3; ++d) m *= static_cast<std::size_t>(axis_run(d, s.x[d][i]).count);
+    for (int d = 0; d < 3; ++d) {
+      const AxisRun r = axis_run(d, s.x[d][i]);
+      runs_[3 * i + static_cast<std::size_t>(d)] = r;
+      m *= static_cast<std::size_t>(r.count);
+    }
     begin_[i + 1] = m;
   }
   for (std::size_t i = 0; i < np; ++i) begin_[i + 1] += begin_[i];
@@ -218,7 +230,7 @@ void Transfer::update(const ParticleStore& s) {
     for (std::size_t i = 0; i < np; ++i) {
       std::array<int, 3> m{};
       for (int d = 0; d < 3; ++d) {
-        const AxisRun r = axis_run(d, s.x[d][i]);
+        const AxisRun& r = runs_[3 * i + static_cast<std::size_t>(d)];
         m[d] = r.count;
         axis_weights(d, r, ac[d], aw[d]);
       }
@@ -251,6 +263,16 @@ void Transfer::update(const ParticleStore& s) {
   }
   stranded_ = stranded;
 
+  // The transpose serves the parallel deposition; a serial one scatters in particle order.
+  transposed_ = false;
+  if (par) build_transpose();
+}
+
+void Transfer::build_transpose() const {
+  const std::size_t np = size();
+  const std::size_t ne = cell_.size();
+  const int threads = std::max(1, omp_get_max_threads());
+  const bool par = np >= parallel_from;
   // Transpose: stable counting sort of the entries by cell with a fixed chunking of the
   // particles, so a cell's entries are in particle order whatever the thread count.
   const std::size_t nc = static_cast<std::size_t>(cells_);
@@ -289,6 +311,7 @@ void Transfer::update(const ParticleStore& s) {
       }
     }
   }
+  transposed_ = true;
 }
 
 void Transfer::interpolate_to(const fluid::CellArray& field, double* out) const {
@@ -301,8 +324,95 @@ void Transfer::interpolate_to(const fluid::CellArray& field, double* out) const 
   }
 }
 
+void Transfer::interpolate_many(const fluid::CellArray* const* field, double* const* out, int m) const {
+  if (m < 1 || m > kMaxFields) throw std::invalid_argument("coupling transfer: interpolate_many takes 1 to 4 fields");
+  const double* f[kMaxFields] = {};
+  for (int k = 0; k < m; ++k) f[k] = field[k]->data();
+  // The field count as a template argument keeps the sums in registers.
+  switch (m) {
+    case 1: interpolate_fixed<1>(f, out); break;
+    case 2: interpolate_fixed<2>(f, out); break;
+    case 3: interpolate_fixed<3>(f, out); break;
+    default: interpolate_fixed<4>(f, out); break;
+  }
+}
+
+template <int M>
+void Transfer::interpolate_fixed(const double* const* f, double* const* out) const {
+  const std::size_t np = size();
+  const std::size_t* begin = begin_.data();
+  const int* cell = cell_.data();
+  const double* wt = w_.data();
+#pragma omp parallel for schedule(static) if (np >= parallel_from)
+  for (std::size_t i = 0; i < np; ++i) {
+    double acc[M];
+    for (int k = 0; k < M; ++k) acc[k] = 0.0;
+    for (std::size_t e = begin[i]; e < begin[i + 1]; ++e) {
+      const double w = wt[e];
+      const int c = cell[e];
+      for (int k = 0; k < M; ++k) acc[k] += w * f[k][c];
+    }
+    for (int k = 0; k < M; ++k) out[k][i] = acc[k];
+  }
+}
+
+void Transfer::deposit_many(const double* const* value, fluid::CellArray* const* cell, int m) const {
+  const std::size_t nc = static_cast<std::size_t>(cells_);
+  if (m < 1 || m > kMaxFields) throw std::invalid_argument("coupling transfer: deposit_many takes 1 to 4 values");
+  const double* v[kMaxFields] = {};
+  double* out[kMaxFields] = {};
+  for (int k = 0; k < m; ++k) {
+    v[k] = value[k];
+    cell[k]->assign(nc, 0.0);
+    out[k] = cell[k]->data();
+  }
+  switch (m) {
+    case 1: deposit_fixed<1>(v, out); break;
+    case 2: deposit_fixed<2>(v, out); break;
+    case 3: deposit_fixed<3>(v, out); break;
+    default: deposit_fixed<4>(v, out); break;
+  }
+}
+
+template <int M>
+void Transfer::deposit_fixed(const double* const* v, double* const* out) const {
+  const std::size_t np = size();
+  if (np < parallel_from) {
+    // Serial: each cell accumulates its terms in particle-index order starting from +0, the
+    // additions of deposit()'s per-cell sum (0 + sum: the same bits).
+    const std::size_t* begin = begin_.data();
+    const int* cell = cell_.data();
+    const double* wt = w_.data();
+    for (std::size_t i = 0; i < np; ++i) {
+      double vi[M];
+      for (int k = 0; k < M; ++k) vi[k] = v[k][i];
+      for (std::size_t e = begin[i]; e < begin[i + 1]; ++e) {
+        const double w = wt[e];
+        const int c = cell[e];
+        for (int k = 0; k < M; ++k) out[k][c] += w * vi[k];
+      }
+    }
+    return;
+  }
+  if (!transposed_) build_transpose();
+  const std::size_t nc = static_cast<std::size_t>(cells_);
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (cbegin_[c] == cbegin_[c + 1]) continue;
+    double acc[M];
+    for (int k = 0; k < M; ++k) acc[k] = 0.0;
+    for (std::size_t e = cbegin_[c]; e < cbegin_[c + 1]; ++e) {
+      const double w = tw_[e];
+      const std::uint32_t p = tp_[e];
+      for (int k = 0; k < M; ++k) acc[k] += w * v[k][p];
+    }
+    for (int k = 0; k < M; ++k) out[k][c] += acc[k];
+  }
+}
+
 void Transfer::deposit(const double* value, fluid::CellArray& cell) const {
   const std::size_t nc = static_cast<std::size_t>(cells_);
+  if (!transposed_) build_transpose();
   // Parallel over cells: each cell's sum runs in its fixed (particle-index) order, on one thread.
 #pragma omp parallel for schedule(static) if (size() >= parallel_from)
   for (std::size_t c = 0; c < nc; ++c) {
@@ -317,7 +427,8 @@ std::size_t Transfer::bytes() const noexcept {
   std::size_t b = begin_.capacity() * sizeof(std::size_t) + cell_.capacity() * sizeof(int) +
                   w_.capacity() * sizeof(double) + cbegin_.capacity() * sizeof(std::size_t) +
                   tp_.capacity() * sizeof(std::uint32_t) + tw_.capacity() * sizeof(double) +
-                  counts_.capacity() * sizeof(std::uint32_t) + scratch_cell_.capacity() * sizeof(int) +
+                  counts_.capacity() * sizeof(std::uint32_t) + runs_.capacity() * sizeof(AxisRun) +
+                  scratch_cell_.capacity() * sizeof(int) +
                   scratch_w_.capacity() * sizeof(double) + solid_.capacity();
   for (const auto& v : bucket_) b += v.capacity() * sizeof(int);
   for (const auto& f : xf_) b += f.capacity() * sizeof(double);
