@@ -51,15 +51,25 @@
 //               and, with the case's PISO, coarser grids and larger dt. Errors: the mean particle
 //               velocity profile u_x(y) (10 bins of 3 mm; RMS difference over bins / RMS of the
 //               reference) and the reattachment length (|L - L_ref| / L_ref).
+//   erosion     cases/sudden_expansion_erosion (its wear map, wear.h5) run to T = t_ref / 16 ... t_ref
+//               (--quick: / 8 ... ; t_ref = --t-end, else the case's t_end, rounded to a multiple
+//               of 64 steps), snapshots every t_ref / 64. Each run is the start of the next longer one (same seeds), so the
+//               reference is the longest. Errors of the mean rates over [0, T]: the total eroded
+//               mass rate and the rate of the reference's worst bin (largest rate), |r - r_ref| /
+//               r_ref; beside them the batch-means standard error of the same run (its snapshot
+//               intervals as batches, SE = sd / sqrt(K), relative), the error a user can compute
+//               from one run without a reference, and the run's own worst-bin rate (which bin that
+//               is may change) against the reference's.
 //
 // Observed order: least-squares slope of log(error) against log(knob) over the three finest rows
 // whose error is finite, above 1e-13 (round-off) and below 1 (no accuracy left); the local order
 // between successive rows is in the tables.
 //
-// Usage: bench_accuracy integrator|collisions|fluid|beds|seed|all [--quick] [--out DIR] [--repeats R]
+// Usage: bench_accuracy integrator|collisions|fluid|beds|seed|erosion|all [--quick] [--out DIR] [--repeats R]
 //                       [--case PATH] [--t-end S]
 //   --out defaults to out/accuracy; `all` runs integrator, collisions, beds and fluid (not seed).
 //   --quick: fewer points (studies 1-3 in a few minutes together); --repeats: timing repeats (3).
+#include <hdf5.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -75,6 +85,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -105,6 +116,7 @@ struct Options {
   fs::path out = "out/accuracy";
   fs::path case_path;
   double seed_t_end = 1e-2;
+  bool t_end_set = false;   ///< --t-end given
 };
 
 /// One row of a study's table.
@@ -1028,6 +1040,167 @@ void study_seed(const Options& opt) {
                   ", 1 thread.");
 }
 
+
+// ------------------------------------------------------------------------------------------------
+// Study 6: the wear map's statistical error against the simulated time.
+
+/// What a run's wear.h5 says: per snapshot interval, the total eroded mass and that of every bin.
+struct WearRun {
+  std::vector<double> edges;                 ///< interval edges [s]
+  std::vector<double> total;                 ///< eroded mass per interval, all walls [kg]
+  std::vector<std::vector<double>> bins;     ///< [bin][interval] eroded mass per area [kg/m^2]
+  double wall = 0;
+};
+
+std::vector<double> read_f64(hid_t f, const std::string& path) {
+  const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (d < 0) throw std::runtime_error("wear.h5 lacks " + path);
+  const hid_t sp = H5Dget_space(d);
+  const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp));
+  std::vector<double> v(n);
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+WearRun run_wear(const CaseParams& p, const fs::path& dir) {
+  fs::remove_all(dir);
+  Scene sc = build_scene(p);
+  RunOptions o;
+  o.output_dir = dir;
+  const RunSummary sum = run_scene(sc, o);
+  WearRun r;
+  r.wall = sum.wall_total;
+  const hid_t f = H5Fopen((dir / "wear.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error("no wear.h5 in " + dir.string());
+  r.edges = read_f64(f, "/interval_edges");
+  const std::size_t nk = r.edges.size() - 1;
+  r.total.assign(nk, 0.0);
+  for (const char* w : {"x_lo", "x_hi", "y_lo", "y_hi", "z_lo", "z_hi"}) {
+    if (H5Lexists(f, w, H5P_DEFAULT) <= 0) continue;
+    const std::vector<double> m = read_f64(f, std::string("/") + w + "/interval_eroded_mass");
+    const std::vector<double> a = read_f64(f, std::string("/") + w + "/area");
+    const std::size_t nb = a.size();
+    for (std::size_t b = 0; b < nb; ++b) {
+      std::vector<double> per(nk);
+      for (std::size_t k = 0; k < nk; ++k) {
+        per[k] = m[b + nb * k] / a[b];
+        r.total[k] += m[b + nb * k];
+      }
+      r.bins.push_back(std::move(per));
+    }
+  }
+  H5Fclose(f);
+  fs::remove_all(dir);   // the snapshots: tens of MB per run
+  return r;
+}
+
+/// Mean rate over the first k intervals of x (a mass per interval) and its batch-means standard
+/// error: the intervals' rates x_i / len_i as K independent batches, SE = sd / sqrt(K) (weighted
+/// by length: all intervals are equally long here but the last, which may be shorter).
+struct RateEstimate {
+  double mean = 0, se = 0;
+};
+RateEstimate batch_rate(const std::vector<double>& x, const std::vector<double>& edges, std::size_t k) {
+  double mass = 0, len = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    mass += x[i];
+    len += edges[i + 1] - edges[i];
+  }
+  RateEstimate e;
+  e.mean = mass / len;
+  if (k < 2) return {e.mean, nan_v};
+  double ss = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    const double li = edges[i + 1] - edges[i], d = x[i] / li - e.mean;
+    ss += li * d * d;
+  }
+  const double var = ss / len * static_cast<double>(k) / static_cast<double>(k - 1);
+  e.se = std::sqrt(var / static_cast<double>(k));
+  return e;
+}
+
+void study_erosion(const Options& opt) {
+  omp_set_num_threads(1);
+  const fs::path path =
+      opt.case_path.empty() ? source_dir() / "cases/sudden_expansion_erosion/case.toml" : opt.case_path;
+  CaseParams base = read_case_file(path);
+  // The reference: --t-end, else the case's t_end, with 64 snapshot intervals over it (batches),
+  // rounded to a multiple of 64 steps, so that every run and every interval is whole steps.
+  const int n_int = 64;
+  const double asked = opt.t_end_set ? opt.seed_t_end : base.run.t_end;
+  const double t_ref = base.run.dt * n_int * std::max(1.0, std::round(asked / (base.run.dt * n_int)));
+  base.run.output_interval = t_ref / n_int;
+  base.trajectories = TrajectoryParams{};
+  base.collision_statistics = true;   // the wear map is made from the logged impacts
+  const std::vector<int> fractions = opt.quick ? std::vector<int>{8, 4, 2, 1} : std::vector<int>{16, 8, 4, 2, 1};
+  std::vector<WearRun> runs;
+  std::vector<Timed> times;
+  for (int q : fractions) {
+    CaseParams p = base;
+    p.run.t_end = t_ref / q;
+    WearRun r;
+    const Timed t = time_runs(opt.repeats, [&] {
+      r = run_wear(p, opt.out / "erosion_run");
+      return r.wall;
+    });
+    std::printf("# erosion: t_end = %g s: %.1f s, %zu intervals\n", p.run.t_end, t.median, r.total.size());
+    std::fflush(stdout);
+    runs.push_back(std::move(r));
+    times.push_back(t);
+  }
+  const WearRun& ref = runs.back();
+  const std::size_t k_ref = ref.total.size();
+  const RateEstimate ref_total = batch_rate(ref.total, ref.edges, k_ref);
+  // The reference's worst bin: the largest mean rate (one wall density: the thickness rate's order).
+  std::size_t worst = 0;
+  double worst_rate = -1;
+  for (std::size_t b = 0; b < ref.bins.size(); ++b) {
+    const double r = batch_rate(ref.bins[b], ref.edges, k_ref).mean;
+    if (r > worst_rate) {
+      worst_rate = r;
+      worst = b;
+    }
+  }
+  const RateEstimate ref_worst = batch_rate(ref.bins[worst], ref.edges, k_ref);
+  std::vector<Row> rows;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const WearRun& r = runs[i];
+    const std::size_t k = r.total.size();
+    const double t_ms = r.edges.back() * 1e3;
+    const RateEstimate tot = batch_rate(r.total, r.edges, k);
+    // The worst bin of this run (what summary.txt reports) and this run's rate in the reference's.
+    double run_max = 0;
+    for (const auto& b : r.bins) run_max = std::max(run_max, batch_rate(b, r.edges, k).mean);
+    const RateEstimate at_ref = batch_rate(r.bins[worst], r.edges, k);
+    const Timed& t = times[i];
+    const std::string note = std::to_string(k) + " intervals";
+    const bool is_ref = i + 1 == runs.size();
+    rows.push_back({"total", "vs reference", "T_ms", t_ms, "total eroded mass rate, rel. error",
+                    is_ref ? nan_v : std::abs(tot.mean - ref_total.mean) / ref_total.mean, t.median, t.min, t.max,
+                    note + "; rate " + fmt_g(tot.mean) + " kg/s"});
+    rows.push_back({"total", "batch-means SE", "T_ms", t_ms, "total eroded mass rate, rel. error", tot.se / tot.mean,
+                    t.median, t.min, t.max, note});
+    rows.push_back({"worst_bin", "vs reference (reference's worst bin)", "T_ms", t_ms, "bin rate, rel. error",
+                    is_ref ? nan_v : std::abs(at_ref.mean - ref_worst.mean) / ref_worst.mean, t.median, t.min, t.max,
+                    note + "; rate " + fmt_g(at_ref.mean) + " kg/m^2/s"});
+    rows.push_back({"worst_bin", "batch-means SE (reference's worst bin)", "T_ms", t_ms, "bin rate, rel. error",
+                    at_ref.se / at_ref.mean, t.median, t.min, t.max, note});
+    rows.push_back({"worst_bin", "run's own worst bin vs reference's", "T_ms", t_ms, "bin rate, rel. error",
+                    is_ref ? nan_v : std::abs(run_max - ref_worst.mean) / ref_worst.mean, t.median, t.min, t.max,
+                    note + "; max rate " + fmt_g(run_max) + " kg/m^2/s"});
+  }
+  write_study(opt, "erosion", rows,
+              (opt.case_path.empty() ? std::string("cases/sudden_expansion_erosion") : path.string()) +
+                  " run to T = t_ref / 2^j; reference: the run to t_ref = " + fmt_g(t_ref) +
+                  " s (its own batch-means SE: total " + fmt_g(ref_total.se / ref_total.mean) + ", worst bin " +
+                  fmt_g(ref_worst.se / ref_worst.mean) + "; worst bin = bin " + std::to_string(worst) +
+                  " in file order). The snapshot intervals (t_ref / " + std::to_string(n_int) +
+                  ") are the batches. Wall: whole run with output, median of " + std::to_string(opt.repeats) +
+                  ", 1 thread.");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -1046,9 +1219,12 @@ int main(int argc, char** argv) {
     else if (a == "--out") opt.out = next();
     else if (a == "--repeats") opt.repeats = std::max(1, std::atoi(next().c_str()));
     else if (a == "--case") opt.case_path = next();
-    else if (a == "--t-end") opt.seed_t_end = std::atof(next().c_str());
+    else if (a == "--t-end") {
+      opt.seed_t_end = std::atof(next().c_str());
+      opt.t_end_set = true;
+    }
     else if (a == "-h" || a == "--help") {
-      std::puts("usage: bench_accuracy integrator|collisions|fluid|beds|seed|all [--quick] [--out DIR] [--repeats R] "
+      std::puts("usage: bench_accuracy integrator|collisions|fluid|beds|seed|erosion|all [--quick] [--out DIR] [--repeats R] "
                 "[--case PATH] [--t-end S]");
       return 0;
     } else if (study.empty() && a[0] != '-') study = a;
@@ -1058,7 +1234,7 @@ int main(int argc, char** argv) {
     }
   }
   if (study.empty()) {
-    std::fprintf(stderr, "usage: bench_accuracy integrator|collisions|fluid|beds|seed|all [--quick] [--out DIR]\n");
+    std::fprintf(stderr, "usage: bench_accuracy integrator|collisions|fluid|beds|seed|erosion|all [--quick] [--out DIR]\n");
     return 2;
   }
   bench::print_header("bench_accuracy");
@@ -1067,8 +1243,9 @@ int main(int argc, char** argv) {
   if (study == "collisions" || study == "all") study_collisions(opt);
   if (study == "fluid" || study == "all") study_fluid(opt);
   if (study == "seed") study_seed(opt);
+  if (study == "erosion") study_erosion(opt);
   if (study == "beds" || study == "all") study_beds(opt);
-  if (study != "integrator" && study != "collisions" && study != "fluid" && study != "seed" && study != "beds" &&
+  if (study != "integrator" && study != "collisions" && study != "fluid" && study != "seed" && study != "erosion" && study != "beds" &&
       study != "all") {
     std::fprintf(stderr, "unknown study %s\n", study.c_str());
     return 2;

@@ -245,7 +245,7 @@ class RunRecords {
   CollisionEngine* engine_ = nullptr;
 };
 
-/// [erosion]: the wear map of the run's wall impacts into wear.h5, once at the end (after the
+/// [erosion]: the wear map of the run's wall impacts into wear.h5 and wear.xmf, once at the end (after the
 /// records are merged); the intervals are those between the snapshots written (t_reached closes
 /// the last one).
 WearRunSummary write_wear_map(const Scene& sc, const RunRecords& records, const OutputWriter& out, double t_reached) {
@@ -257,6 +257,7 @@ WearRunSummary write_wear_map(const Scene& sc, const RunRecords& records, const 
                              t_reached, std::move(edges));
   m.add(records.wall_impacts());
   write_wear(out.dir() / "wear.h5", m);
+  write_wear_xdmf(out.dir() / "wear.xmf", m, "wear.h5");
   return m.summary();
 }
 

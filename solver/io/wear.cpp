@@ -6,6 +6,9 @@
 #include <numbers>
 #include <utility>
 
+#include <fmt/format.h>
+
+#include "solver/io/atomic_file.hpp"
 #include "solver/io/hdf5_writer.hpp"
 
 namespace sluice {
@@ -184,18 +187,35 @@ void write_wall(hid_t file, const WearMap& m, const WallWear& w) {
   f64(g.get(), "edges_v", {nv + 1}, w.edges_v, "m");
   f64(g.get(), "centres_u", {nu}, centres(w.edges_u), "m");
   f64(g.get(), "centres_v", {nv}, centres(w.edges_v), "m");
-  std::vector<double> area(w.bins()), rate(w.bins()), mmy(w.bins());
-  for (std::size_t b = 0; b < w.bins(); ++b) {
+  const std::size_t bins = w.bins();
+  std::vector<double> area(bins), per_area(bins), rate(bins), mmy(bins);
+  for (std::size_t b = 0; b < bins; ++b) {
     area[b] = w.area(b);
+    per_area[b] = w.mass[b] / area[b];
     rate[b] = m.rate(w, b);
     mmy[b] = m.thickness_rate(w, b);
   }
+  // Per interval k: mass / area, and over the interval's length (0 for an empty interval).
+  std::vector<double> k_area(bins * nk), k_rate(bins * nk), k_mmy(bins * nk);
+  for (std::size_t k = 0; k < nk; ++k) {
+    const double len = m.interval_edges[k + 1] - m.interval_edges[k];
+    for (std::size_t b = 0; b < bins; ++b) {
+      const std::size_t i = b + bins * k;
+      k_area[i] = w.interval_mass[i] / area[b];
+      k_rate[i] = len > 0.0 ? k_area[i] / len : 0.0;
+      k_mmy[i] = k_rate[i] / w.law.wall_density * 1e3 * seconds_per_year;
+    }
+  }
   f64(g.get(), "area", {nv, nu}, area, "m^2");
   f64(g.get(), "eroded_mass", {nv, nu}, w.mass, "kg");
+  f64(g.get(), "mass_per_area", {nv, nu}, per_area, "kg/m^2");
   h5::dataset(g.get(), "impacts", H5T_STD_U64LE, H5T_NATIVE_UINT64, {nv, nu}, w.impacts.data(), "-");
   f64(g.get(), "rate", {nv, nu}, rate, "kg/m^2/s");
   f64(g.get(), "thickness_rate", {nv, nu}, mmy, "mm/year");
   f64(g.get(), "interval_eroded_mass", {nk, nv, nu}, w.interval_mass, "kg");
+  f64(g.get(), "interval_mass_per_area", {nk, nv, nu}, k_area, "kg/m^2");
+  f64(g.get(), "interval_rate", {nk, nv, nu}, k_rate, "kg/m^2/s");
+  f64(g.get(), "interval_thickness_rate", {nk, nv, nu}, k_mmy, "mm/year");
 }
 
 }  // namespace
@@ -211,6 +231,109 @@ void write_wear(const std::filesystem::path& file, const WearMap& m) {
     f64(f, "interval_edges", {m.interval_edges.size()}, m.interval_edges, "s");
     for (const WallWear& w : m.walls) write_wall(f, m, w);
   });
+}
+
+namespace {
+
+/// Equal bins: no edge off its uniform position by more than 1e-9 of the length.
+bool uniform(const std::vector<double>& e) {
+  const std::size_t n = e.size() - 1;
+  const double lo = e.front(), len = e.back() - lo;
+  for (std::size_t i = 0; i <= n; ++i)
+    if (std::abs(e[i] - (lo + len * static_cast<double>(i) / static_cast<double>(n))) > 1e-9 * len) return false;
+  return true;
+}
+
+/// One wall's grid. `k`: the interval (its slice of the interval_* datasets), or -1 for the run.
+std::string wall_grid(const WearMap& m, const WallWear& w, const std::string& h5, std::ptrdiff_t k,
+                      const char* indent) {
+  const std::string name(wall_side_name(w.side));
+  const int normal = w.side / 2;
+  const double pos = w.side % 2 == 0 ? m.domain.lo[normal] : m.domain.hi[normal];
+  const std::size_t nu = w.nu(), nv = w.nv();
+  // XDMF lists structured axes slowest first, z y x; the bin arrays (nv, nu) are in that order
+  // with the normal axis (one point, no cell extent) left out, since u < v.
+  std::string points, origin, spacing;
+  for (int d = 2; d >= 0; --d) {
+    const char* sep = d == 2 ? "" : " ";
+    const std::size_t np = d == normal ? 1 : (d == w.axis_u ? nu : nv) + 1;
+    const std::vector<double>& e = d == w.axis_u ? w.edges_u : w.edges_v;
+    points += fmt::format("{}{}", sep, np);
+    origin += fmt::format("{}{}", sep, d == normal ? pos : e.front());
+    // Along the normal the spacing is unused (one point): the u bin width stands in.
+    const std::vector<double>& es = d == normal ? w.edges_u : e;
+    spacing += fmt::format("{}{}", sep, (es.back() - es.front()) / static_cast<double>(es.size() - 1));
+  }
+  const bool co = uniform(w.edges_u) && uniform(w.edges_v);
+  const std::string in(indent);
+  std::string s = in + fmt::format("<Grid Name=\"{}\" GridType=\"Uniform\">\n", name);
+  s += in + fmt::format("  <Topology TopologyType=\"{}\" Dimensions=\"{}\"/>\n", co ? "3DCoRectMesh" : "3DRectMesh", points);
+  if (co) {
+    s += in + "  <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n";
+    s += in + fmt::format("    <DataItem Name=\"Origin\" Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" "
+                          "Format=\"XML\">{}</DataItem>\n", origin);
+    s += in + fmt::format("    <DataItem Name=\"Spacing\" Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" "
+                          "Format=\"XML\">{}</DataItem>\n", spacing);
+  } else {
+    // VXVYVZ: x first; the normal axis is the wall's position, the others the bin edges.
+    s += in + "  <Geometry GeometryType=\"VXVYVZ\">\n";
+    for (int d = 0; d < 3; ++d) {
+      if (d == normal)
+        s += in + fmt::format("    <DataItem Dimensions=\"1\" NumberType=\"Float\" Precision=\"8\" "
+                              "Format=\"XML\">{}</DataItem>\n", pos);
+      else
+        s += in + fmt::format("    <DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
+                              "Format=\"HDF\">{}:/{}/edges_{}</DataItem>\n",
+                              (d == w.axis_u ? nu : nv) + 1, h5, name, d == w.axis_u ? 'u' : 'v');
+    }
+  }
+  s += in + "  </Geometry>\n";
+  const auto attr = [&](const char* label, const char* dataset) {
+    std::string a = in + fmt::format("  <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Cell\">\n", label);
+    if (k < 0) {
+      a += in + fmt::format("    <DataItem Dimensions=\"{} {}\" NumberType=\"Float\" Precision=\"8\" "
+                            "Format=\"HDF\">{}:/{}/{}</DataItem>\n", nv, nu, h5, name, dataset);
+    } else {
+      // Interval k's slice of the (K, nv, nu) dataset: start, stride, count.
+      a += in + fmt::format("    <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 {} {}\" Type=\"HyperSlab\">\n", nv, nu);
+      a += in + fmt::format("      <DataItem Dimensions=\"3 3\" NumberType=\"Int\" Format=\"XML\">{} 0 0 1 1 1 1 {} {}</DataItem>\n",
+                            k, nv, nu);
+      a += in + fmt::format("      <DataItem Dimensions=\"{} {} {}\" NumberType=\"Float\" Precision=\"8\" "
+                            "Format=\"HDF\">{}:/{}/interval_{}</DataItem>\n", m.intervals(), nv, nu, h5, name, dataset);
+      a += in + "    </DataItem>\n";
+    }
+    return a + in + "  </Attribute>\n";
+  };
+  s += attr("mass_per_area", "mass_per_area");
+  s += attr("rate", "rate");
+  s += attr("thickness_rate", "thickness_rate");
+  return s + in + "</Grid>\n";
+}
+
+}  // namespace
+
+std::string wear_xdmf_text(const WearMap& m, const std::string& h5) {
+  std::string s =
+      "<?xml version=\"1.0\" ?>\n"
+      "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+      "<Xdmf Version=\"2.0\">\n"
+      "  <Domain>\n";
+  s += "    <Grid Name=\"wear\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
+  for (const WallWear& w : m.walls) s += wall_grid(m, w, h5, -1, "      ");
+  s += "    </Grid>\n";
+  s += "    <Grid Name=\"wear_intervals\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t k = 0; k < m.intervals(); ++k) {
+    s += fmt::format("      <Grid Name=\"wear_interval_{}\" GridType=\"Collection\" CollectionType=\"Spatial\">\n", k);
+    s += fmt::format("        <Time Value=\"{}\"/>\n", m.interval_edges[k + 1]);   // the interval's end
+    for (const WallWear& w : m.walls) s += wall_grid(m, w, h5, static_cast<std::ptrdiff_t>(k), "        ");
+    s += "      </Grid>\n";
+  }
+  s += "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  return s;
+}
+
+void write_wear_xdmf(const std::filesystem::path& file, const WearMap& m, const std::string& h5_file) {
+  write_file_atomically(file, wear_xdmf_text(m, h5_file));
 }
 
 }  // namespace sluice

@@ -1,7 +1,7 @@
 // Wear map: the eroded wall mass of every logged particle-wall impact (collision_record.hpp),
 // by the law of its wall ([erosion] of the case, kernels/erosion), summed per bin of each box
-// wall, over the whole run and per snapshot interval; and its file wear.h5 (docs/output.md,
-// section `wear.h5`).
+// wall, over the whole run and per snapshot interval; its file wear.h5 and the XDMF index wear.xmf
+// (docs/output.md, sections `wear.h5` and `wear.xmf`).
 //
 // Bins: each box wall (a side on an axis that is not periodic; no z walls in a planar domain) is
 // divided along its two tangential axes u < v (x_lo/x_hi: y, z; y_lo/y_hi: x, z; z_lo/z_hi: x, y).
@@ -93,5 +93,16 @@ struct WearMap {
 
 /// Writes `map` to `file` (wear.h5) atomically (hdf5_writer.hpp's write_file). Throws OutputError.
 void write_wear(const std::filesystem::path& file, const WearMap& map);
+
+/// wear.xmf, the XDMF 2 index of wear.h5 for ParaView 5.11: a spatial collection `wear` of one
+/// grid per wall (the run's map), and a temporal collection `wear_intervals` of such collections,
+/// one per snapshot interval at the time that ends it. Each wall is a structured grid of its bins
+/// at the wall's position: points z y x with one point along the wall's normal, so its cells are
+/// the bins (VTK pixels); 3DCoRectMesh when both tangential axes have equal bins (within 1e-9 of
+/// the length), else 3DRectMesh with the edges of wear.h5. `h5_file`: wear.h5's name relative to
+/// the .xmf file.
+[[nodiscard]] std::string wear_xdmf_text(const WearMap& map, const std::string& h5_file);
+/// Writes wear_xdmf_text to `file` atomically. Throws OutputError.
+void write_wear_xdmf(const std::filesystem::path& file, const WearMap& map, const std::string& h5_file);
 
 }  // namespace sluice

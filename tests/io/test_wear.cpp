@@ -1,7 +1,8 @@
 // Wear map ([erosion], solver/io/wear.hpp, wear.h5): the [erosion] keys and their errors, closed
 // forms for a hand-made list of impacts, which bin and interval an impact lands in, the fluid
 // grid's wall cells as bins, and a short run whose wear.h5 equals the law applied to every impact
-// that collisions.h5 logged (the same on 1 and 2 threads).
+// that collisions.h5 logged (the same on 1 and 2 threads); wear.xmf's grids, placements and the
+// wear.h5 datasets (and shapes) it names.
 #include <doctest/doctest.h>
 
 #include <array>
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <limits>
 #include <numbers>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,40 @@ std::string slurp_text(const std::filesystem::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// Every HDF DataItem of an XDMF text: its Dimensions and "file:/path".
+struct HdfItem {
+  std::vector<hsize_t> dims;
+  std::string file, path;
+};
+std::vector<HdfItem> hdf_items(const std::string& xml) {
+  std::vector<HdfItem> items;
+  const std::regex item(R"re(<DataItem Dimensions="([0-9 ]+)"[^>]*Format="HDF">([^:<]+):([^<]+)</DataItem>)re");
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), item); it != std::sregex_iterator(); ++it) {
+    HdfItem h;
+    std::istringstream dims((*it)[1].str());
+    for (hsize_t d; dims >> d;) h.dims.push_back(d);
+    h.file = (*it)[2].str();
+    h.path = (*it)[3].str();
+    items.push_back(std::move(h));
+  }
+  return items;
+}
+
+/// Occurrences of `what` in `text`.
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
+
+/// The text of the first <Grid Name="name" ...> ... </Grid> of a Uniform wall grid from `from`.
+std::string wall_grid_text(const std::string& xml, const std::string& name, std::size_t from = 0) {
+  const std::size_t a = xml.find("<Grid Name=\"" + name + "\" GridType=\"Uniform\">", from);
+  REQUIRE(a != std::string::npos);
+  const std::size_t b = xml.find("</Grid>", a);
+  return xml.substr(a, b - a);
 }
 
 // A small 3D box with walls on every side; line numbers are not used by the checks below.
@@ -317,6 +353,32 @@ TEST_CASE("wear: with a solved fluid the bins are the fluid cells along the wall
   CHECK(x_lo.edges_u == std::vector<double>{0.0, 0.1, 0.25, 0.3});
   CHECK(x_lo.bin_of({0.0003, 0.26, 0.005}) == 2);
   CHECK(x_lo.bin_of({0.0003, 0.3 + 1e-9, 0.005}) == 2);   // clamped to the wall
+
+  // wear.xmf of stretched bins: 3DRectMesh, the normal axis one point at the wall, the tangential
+  // axes the edges of wear.h5; every HDF item names a dataset of wear.h5 with its shape.
+  TempDir dir("wear_xmf_rect");
+  write_wear(dir.path() / "wear.h5", map);
+  const std::string xml = wear_xdmf_text(map, "wear.h5");
+  CHECK(xml.find("<Xdmf Version=\"2.0\">") != std::string::npos);
+  CHECK(count_of(xml, "GridType=\"Uniform\"") == 4 * 2);   // 4 walls: the run, 1 interval
+  CHECK(count_of(xml, "3DCoRectMesh") == 0);
+  const std::string y_hi = wall_grid_text(xml, "y_hi");
+  // z y x points: 2 (slab), 1 (the wall), 5 (x edges).
+  CHECK(y_hi.find("<Topology TopologyType=\"3DRectMesh\" Dimensions=\"2 1 5\"/>") != std::string::npos);
+  CHECK(y_hi.find("Format=\"XML\">0.3</DataItem>") != std::string::npos);   // y = hi
+  CHECK(y_hi.find("<DataItem Dimensions=\"5\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">wear.h5:/y_hi/edges_u") !=
+        std::string::npos);
+  const std::string x_lo_xml = wall_grid_text(xml, "x_lo");
+  CHECK(x_lo_xml.find("Dimensions=\"2 4 1\"/>") != std::string::npos);
+  const std::vector<HdfItem> items = hdf_items(xml);
+  CHECK(items.size() == 4 * (2 + 3 + 3));   // per wall: 2 edge arrays, 3 run and 3 interval attributes
+  const hid_t f = H5Fopen((dir.path() / "wear.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  for (const HdfItem& h : items) {
+    CHECK(h.file == "wear.h5");
+    CHECK(dims_of(f, h.path.c_str()) == h.dims);
+  }
+  H5Fclose(f);
 }
 
 namespace {
@@ -422,6 +484,55 @@ TEST_CASE("wear: a short run's wear.h5 is the law applied to every logged impact
       CHECK(over_k == doctest::Approx(mass[b]).epsilon(static_cast<double>(count + 4) * eps));
       CHECK(rate[b] == doctest::Approx(mass[b] / (area[b] * 0.02)).epsilon(1e-14));
       total_file += mass[b];
+    }
+  }
+  // wear.xmf: equal bins, so 3DCoRectMesh walls at their positions; every HDF item is a dataset of
+  // wear.h5 with the stated shape; the interval slices of the (4, 4, 4) datasets.
+  const std::string xml = slurp_text(dir.path() / "wear.xmf");
+  CHECK(count_of(xml, "<Grid Name=\"wear_interval_") == 4);
+  CHECK(count_of(xml, "TopologyType=\"3DCoRectMesh\"") == 6 * 5);
+  {
+    // Each member at the end of its interval: the snapshot times 0.005 ... 0.02.
+    const std::regex time(R"re(<Time Value="([^"]+)"/>)re");
+    std::vector<double> times;
+    for (auto it = std::sregex_iterator(xml.begin(), xml.end(), time); it != std::sregex_iterator(); ++it)
+      times.push_back(std::stod((*it)[1].str()));
+    REQUIRE(times.size() == 4);
+    for (std::size_t k = 0; k < 4; ++k) CHECK(times[k] == doctest::Approx(edges[k + 1]).epsilon(1e-15));
+  }
+  const std::string x_hi = wall_grid_text(xml, "x_hi");
+  // z y x: 5 z-edges, 5 y-edges, one point at x = 0.01; origin z y x; spacing 0.0025.
+  CHECK(x_hi.find("<Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"5 5 1\"/>") != std::string::npos);
+  CHECK(x_hi.find(">0 0 0.01</DataItem>") != std::string::npos);
+  CHECK(x_hi.find(">0.0025 0.0025 0.0025</DataItem>") != std::string::npos);
+  CHECK(wall_grid_text(xml, "y_lo").find("Dimensions=\"5 1 5\"/>") != std::string::npos);
+  CHECK(wall_grid_text(xml, "z_hi").find(">0.01 0 0</DataItem>") != std::string::npos);
+  const std::size_t last = xml.find("<Grid Name=\"wear_interval_3\"");
+  REQUIRE(last != std::string::npos);
+  CHECK(wall_grid_text(xml, "z_lo", last).find(">3 0 0 1 1 1 1 4 4</DataItem>") != std::string::npos);
+  const std::vector<HdfItem> items = hdf_items(xml);
+  CHECK(items.size() == 6 * 3 * 5);   // 6 walls x 3 attributes, the run and 4 intervals
+  for (const HdfItem& h : items) {
+    CHECK(h.file == "wear.h5");
+    CHECK(dims_of(f, h.path.c_str()) == h.dims);
+  }
+  // The new per-area and per-interval datasets against eroded_mass and interval_eroded_mass.
+  {
+    const std::vector<double> mass = read<double>(f, "/y_lo/eroded_mass", H5T_NATIVE_DOUBLE, 16);
+    const std::vector<double> area = read<double>(f, "/y_lo/area", H5T_NATIVE_DOUBLE, 16);
+    const std::vector<double> per_area = read<double>(f, "/y_lo/mass_per_area", H5T_NATIVE_DOUBLE, 16);
+    const std::vector<double> per_k = read<double>(f, "/y_lo/interval_eroded_mass", H5T_NATIVE_DOUBLE, 64);
+    const std::vector<double> k_rate = read<double>(f, "/y_lo/interval_rate", H5T_NATIVE_DOUBLE, 64);
+    const std::vector<double> k_mmy = read<double>(f, "/y_lo/interval_thickness_rate", H5T_NATIVE_DOUBLE, 64);
+    const double rho_w = c.erosion->walls[2].wall_density;
+    // One or two correctly rounded operations each: 1e-15 relative is a few ulp.
+    for (std::size_t b = 0; b < 16; ++b) {
+      CHECK(per_area[b] == doctest::Approx(mass[b] / area[b]).epsilon(1e-15));
+      for (std::size_t k = 0; k < 4; ++k) {
+        const double r = per_k[b + 16 * k] / area[b] / 0.005;
+        CHECK(k_rate[b + 16 * k] == doctest::Approx(r).epsilon(1e-12));   // the interval length: 0.005 up to round-off
+        CHECK(k_mmy[b + 16 * k] == doctest::Approx(r / rho_w * 1e3 * 365.25 * 86400.0).epsilon(1e-12));
+      }
     }
   }
   H5Fclose(f);
