@@ -59,7 +59,9 @@
 //               r_ref; beside them the batch-means standard error of the same run (its snapshot
 //               intervals as batches, SE = sd / sqrt(K), relative), the error a user can compute
 //               from one run without a reference, and the run's own worst-bin rate (which bin that
-//               is may change) against the reference's.
+//               is may change) against the reference's. The notes give the total rate of the
+//               second half of each run over that of the first: a trend (the start-up) that batch
+//               means do not see, since they assume a stationary rate.
 //
 // Observed order: least-squares slope of log(error) against log(knob) over the three finest rows
 // whose error is finite, above 1e-13 (round-off) and below 1 (no accuracy left); the local order
@@ -1175,7 +1177,14 @@ void study_erosion(const Options& opt) {
     for (const auto& b : r.bins) run_max = std::max(run_max, batch_rate(b, r.edges, k).mean);
     const RateEstimate at_ref = batch_rate(r.bins[worst], r.edges, k);
     const Timed& t = times[i];
-    const std::string note = std::to_string(k) + " intervals";
+    // Stationarity: the mean rate of the second half of the intervals over that of the first (a
+    // trend that batch means cannot see).
+    std::vector<double> first(r.total.begin(), r.total.begin() + static_cast<std::ptrdiff_t>(k / 2));
+    std::vector<double> second(r.total.begin() + static_cast<std::ptrdiff_t>(k / 2), r.total.end());
+    std::vector<double> e1(r.edges.begin(), r.edges.begin() + static_cast<std::ptrdiff_t>(k / 2) + 1);
+    std::vector<double> e2(r.edges.begin() + static_cast<std::ptrdiff_t>(k / 2), r.edges.end());
+    const double trend = k >= 2 ? batch_rate(second, e2, second.size()).mean / batch_rate(first, e1, first.size()).mean : nan_v;
+    const std::string note = std::to_string(k) + " intervals; 2nd/1st half rate " + fmt_g(trend);
     const bool is_ref = i + 1 == runs.size();
     rows.push_back({"total", "vs reference", "T_ms", t_ms, "total eroded mass rate, rel. error",
                     is_ref ? nan_v : std::abs(tot.mean - ref_total.mean) / ref_total.mean, t.median, t.min, t.max,

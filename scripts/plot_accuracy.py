@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Work-precision plots of bench_accuracy's tables (perf/accuracy.cpp, issue 5).
 
-Reads DIR/<study>.csv (integrator, collisions, beds, fluid, seed: whichever exist) and writes
+Reads DIR/<study>.csv (integrator, collisions, beds, fluid, seed, erosion: whichever exist) and writes
 DIR/accuracy_<study>.png: one panel per (scenario, error metric), error against the median wall
 time on log-log axes, one curve per method, each point labelled with its knob value.
 Rows whose error is not finite or not positive are left out of the plot (the tables keep them).
@@ -97,7 +97,7 @@ def main():
     import matplotlib.pyplot as plt
 
     found = False
-    for study in ("integrator", "collisions", "beds", "fluid", "seed"):
+    for study in ("integrator", "collisions", "beds", "fluid", "seed", "erosion"):
         path = os.path.join(out, f"{study}.csv")
         if os.path.exists(path):
             found = True

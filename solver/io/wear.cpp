@@ -251,18 +251,19 @@ std::string wall_grid(const WearMap& m, const WallWear& w, const std::string& h5
   const int normal = w.side / 2;
   const double pos = w.side % 2 == 0 ? m.domain.lo[normal] : m.domain.hi[normal];
   const std::size_t nu = w.nu(), nv = w.nv();
-  // XDMF lists structured axes slowest first, z y x; the bin arrays (nv, nu) are in that order
-  // with the normal axis (one point, no cell extent) left out, since u < v.
-  std::string points, origin, spacing;
+  // XDMF lists structured axes slowest first, z y x. Along the normal the grid has two points at
+  // the wall, one cell layer of no thickness (ParaView 5.11's XDMF 2 reader reads no cell data on
+  // an axis of one point). The cells in z y x order are the bins in the (nv, nu) order of wear.h5,
+  // since u < v.
+  std::string points, cells, origin, spacing;
   for (int d = 2; d >= 0; --d) {
     const char* sep = d == 2 ? "" : " ";
-    const std::size_t np = d == normal ? 1 : (d == w.axis_u ? nu : nv) + 1;
+    const std::size_t nc = d == normal ? 1 : d == w.axis_u ? nu : nv;
     const std::vector<double>& e = d == w.axis_u ? w.edges_u : w.edges_v;
-    points += fmt::format("{}{}", sep, np);
+    points += fmt::format("{}{}", sep, nc + 1);
+    cells += fmt::format("{}{}", sep, nc);
     origin += fmt::format("{}{}", sep, d == normal ? pos : e.front());
-    // Along the normal the spacing is unused (one point): the u bin width stands in.
-    const std::vector<double>& es = d == normal ? w.edges_u : e;
-    spacing += fmt::format("{}{}", sep, (es.back() - es.front()) / static_cast<double>(es.size() - 1));
+    spacing += fmt::format("{}{}", sep, d == normal ? 0.0 : (e.back() - e.front()) / static_cast<double>(nc));
   }
   const bool co = uniform(w.edges_u) && uniform(w.edges_v);
   const std::string in(indent);
@@ -279,8 +280,8 @@ std::string wall_grid(const WearMap& m, const WallWear& w, const std::string& h5
     s += in + "  <Geometry GeometryType=\"VXVYVZ\">\n";
     for (int d = 0; d < 3; ++d) {
       if (d == normal)
-        s += in + fmt::format("    <DataItem Dimensions=\"1\" NumberType=\"Float\" Precision=\"8\" "
-                              "Format=\"XML\">{}</DataItem>\n", pos);
+        s += in + fmt::format("    <DataItem Dimensions=\"2\" NumberType=\"Float\" Precision=\"8\" "
+                              "Format=\"XML\">{0} {0}</DataItem>\n", pos);
       else
         s += in + fmt::format("    <DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
                               "Format=\"HDF\">{}:/{}/edges_{}</DataItem>\n",
@@ -291,11 +292,11 @@ std::string wall_grid(const WearMap& m, const WallWear& w, const std::string& h5
   const auto attr = [&](const char* label, const char* dataset) {
     std::string a = in + fmt::format("  <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Cell\">\n", label);
     if (k < 0) {
-      a += in + fmt::format("    <DataItem Dimensions=\"{} {}\" NumberType=\"Float\" Precision=\"8\" "
-                            "Format=\"HDF\">{}:/{}/{}</DataItem>\n", nv, nu, h5, name, dataset);
+      a += in + fmt::format("    <DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
+                            "Format=\"HDF\">{}:/{}/{}</DataItem>\n", cells, h5, name, dataset);
     } else {
       // Interval k's slice of the (K, nv, nu) dataset: start, stride, count.
-      a += in + fmt::format("    <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 {} {}\" Type=\"HyperSlab\">\n", nv, nu);
+      a += in + fmt::format("    <DataItem ItemType=\"HyperSlab\" Dimensions=\"{}\" Type=\"HyperSlab\">\n", cells);
       a += in + fmt::format("      <DataItem Dimensions=\"3 3\" NumberType=\"Int\" Format=\"XML\">{} 0 0 1 1 1 1 {} {}</DataItem>\n",
                             k, nv, nu);
       a += in + fmt::format("      <DataItem Dimensions=\"{} {} {}\" NumberType=\"Float\" Precision=\"8\" "

@@ -5,6 +5,7 @@
 // wear.h5 datasets (and shapes) it names.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -60,6 +61,13 @@ std::vector<HdfItem> hdf_items(const std::string& xml) {
     items.push_back(std::move(h));
   }
   return items;
+}
+
+/// `dims` without its axes of length 1: an attribute's Dimensions are the grid's cells z y x (one
+/// along the wall's normal), the dataset's shape (nv, nu) leaves that axis out.
+std::vector<hsize_t> squeezed(std::vector<hsize_t> dims) {
+  dims.erase(std::remove(dims.begin(), dims.end(), hsize_t{1}), dims.end());
+  return dims;
 }
 
 /// Occurrences of `what` in `text`.
@@ -363,20 +371,22 @@ TEST_CASE("wear: with a solved fluid the bins are the fluid cells along the wall
   CHECK(count_of(xml, "GridType=\"Uniform\"") == 4 * 2);   // 4 walls: the run, 1 interval
   CHECK(count_of(xml, "3DCoRectMesh") == 0);
   const std::string y_hi = wall_grid_text(xml, "y_hi");
-  // z y x points: 2 (slab), 1 (the wall), 5 (x edges).
-  CHECK(y_hi.find("<Topology TopologyType=\"3DRectMesh\" Dimensions=\"2 1 5\"/>") != std::string::npos);
-  CHECK(y_hi.find("Format=\"XML\">0.3</DataItem>") != std::string::npos);   // y = hi
+  // z y x points: 2 (slab), 2 at the wall (a layer of no thickness), 5 (x edges); cells 1 1 4.
+  CHECK(y_hi.find("<Topology TopologyType=\"3DRectMesh\" Dimensions=\"2 2 5\"/>") != std::string::npos);
+  CHECK(y_hi.find("Format=\"XML\">0.3 0.3</DataItem>") != std::string::npos);   // y = hi
+  CHECK(y_hi.find("<DataItem Dimensions=\"1 1 4\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">wear.h5:/y_hi/rate<") !=
+        std::string::npos);
   CHECK(y_hi.find("<DataItem Dimensions=\"5\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">wear.h5:/y_hi/edges_u") !=
         std::string::npos);
   const std::string x_lo_xml = wall_grid_text(xml, "x_lo");
-  CHECK(x_lo_xml.find("Dimensions=\"2 4 1\"/>") != std::string::npos);
+  CHECK(x_lo_xml.find("Dimensions=\"2 4 2\"/>") != std::string::npos);
   const std::vector<HdfItem> items = hdf_items(xml);
-  CHECK(items.size() == 4 * (2 + 3 + 3));   // per wall: 2 edge arrays, 3 run and 3 interval attributes
+  CHECK(items.size() == 4 * 2 * (2 + 3));   // 4 walls x 2 grids (the run, 1 interval): 2 edge arrays, 3 attributes
   const hid_t f = H5Fopen((dir.path() / "wear.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   REQUIRE(f >= 0);
   for (const HdfItem& h : items) {
     CHECK(h.file == "wear.h5");
-    CHECK(dims_of(f, h.path.c_str()) == h.dims);
+    CHECK(squeezed(dims_of(f, h.path.c_str())) == squeezed(h.dims));
   }
   H5Fclose(f);
 }
@@ -501,20 +511,26 @@ TEST_CASE("wear: a short run's wear.h5 is the law applied to every logged impact
     for (std::size_t k = 0; k < 4; ++k) CHECK(times[k] == doctest::Approx(edges[k + 1]).epsilon(1e-15));
   }
   const std::string x_hi = wall_grid_text(xml, "x_hi");
-  // z y x: 5 z-edges, 5 y-edges, one point at x = 0.01; origin z y x; spacing 0.0025.
-  CHECK(x_hi.find("<Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"5 5 1\"/>") != std::string::npos);
+  // z y x: 5 z-edges, 5 y-edges, two points at x = 0.01 (spacing 0); origin z y x; cells 4 4 1.
+  CHECK(x_hi.find("<Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"5 5 2\"/>") != std::string::npos);
   CHECK(x_hi.find(">0 0 0.01</DataItem>") != std::string::npos);
-  CHECK(x_hi.find(">0.0025 0.0025 0.0025</DataItem>") != std::string::npos);
-  CHECK(wall_grid_text(xml, "y_lo").find("Dimensions=\"5 1 5\"/>") != std::string::npos);
+  CHECK(x_hi.find(">0.0025 0.0025 0</DataItem>") != std::string::npos);
+  CHECK(x_hi.find("<DataItem Dimensions=\"4 4 1\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">wear.h5:/x_hi/thickness_rate<") !=
+        std::string::npos);
+  CHECK(wall_grid_text(xml, "y_lo").find("Dimensions=\"5 2 5\"/>") != std::string::npos);
   CHECK(wall_grid_text(xml, "z_hi").find(">0.01 0 0</DataItem>") != std::string::npos);
   const std::size_t last = xml.find("<Grid Name=\"wear_interval_3\"");
   REQUIRE(last != std::string::npos);
-  CHECK(wall_grid_text(xml, "z_lo", last).find(">3 0 0 1 1 1 1 4 4</DataItem>") != std::string::npos);
+  const std::string z_lo_last = wall_grid_text(xml, "z_lo", last);
+  CHECK(z_lo_last.find("<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 4 4\" Type=\"HyperSlab\">") != std::string::npos);
+  CHECK(z_lo_last.find(">3 0 0 1 1 1 1 4 4</DataItem>") != std::string::npos);
+  CHECK(z_lo_last.find("<DataItem Dimensions=\"4 4 4\" NumberType=\"Float\" Precision=\"8\" "
+                       "Format=\"HDF\">wear.h5:/z_lo/interval_rate<") != std::string::npos);
   const std::vector<HdfItem> items = hdf_items(xml);
   CHECK(items.size() == 6 * 3 * 5);   // 6 walls x 3 attributes, the run and 4 intervals
   for (const HdfItem& h : items) {
     CHECK(h.file == "wear.h5");
-    CHECK(dims_of(f, h.path.c_str()) == h.dims);
+    CHECK(squeezed(dims_of(f, h.path.c_str())) == squeezed(h.dims));
   }
   // The new per-area and per-interval datasets against eroded_mass and interval_eroded_mass.
   {
