@@ -69,7 +69,7 @@
 //
 // Usage: bench_accuracy integrator|collisions|fluid|beds|seed|erosion|all [--quick] [--out DIR] [--repeats R]
 //                       [--case PATH] [--t-end S]
-//   --out defaults to out/accuracy; `all` runs integrator, collisions, beds and fluid (not seed).
+//   --out defaults to out/accuracy; `all` runs integrator, collisions, beds and fluid (not seed, erosion).
 //   --quick: fewer points (studies 1-3 in a few minutes together); --repeats: timing repeats (3).
 #include <hdf5.h>
 #include <omp.h>

@@ -97,10 +97,9 @@ void write_wear(const std::filesystem::path& file, const WearMap& map);
 /// wear.xmf, the XDMF 2 index of wear.h5 for ParaView 5.11: a spatial collection `wear` of one
 /// grid per wall (the run's map), and a temporal collection `wear_intervals` of such collections,
 /// one per snapshot interval at the time that ends it. Each wall is a structured grid of its bins
-/// at the wall's position: points z y x with one point along the wall's normal, so its cells are
-/// the bins (VTK pixels); 3DCoRectMesh when both tangential axes have equal bins (within 1e-9 of
-/// the length), else 3DRectMesh with the edges of wear.h5. `h5_file`: wear.h5's name relative to
-/// the .xmf file.
+/// at the wall's position, one cell layer of no thickness along its normal, so its cells are the
+/// bins; 3DCoRectMesh when both tangential axes have equal bins (within 1e-9 of the length), else
+/// 3DRectMesh with the edges of wear.h5. `h5_file`: wear.h5's name relative to the .xmf file.
 [[nodiscard]] std::string wear_xdmf_text(const WearMap& map, const std::string& h5_file);
 /// Writes wear_xdmf_text to `file` atomically. Throws OutputError.
 void write_wear_xdmf(const std::filesystem::path& file, const WearMap& map, const std::string& h5_file);
