@@ -1,6 +1,7 @@
 # One doctest executable per tree (kernels, solver, physics, fluid...), each test case registered
 # with CTest one by one. Any .cpp in tests/<tree>/ joins that tree's executable (tests/support/ excepted).
 find_package(doctest REQUIRED)
+set(SLUICE_TEST_THREADS 1 CACHE STRING "OMP_NUM_THREADS of each CTest test")
 include(${doctest_DIR}/doctest.cmake)
 
 add_library(sluice_test_main STATIC main.cpp)
@@ -29,8 +30,9 @@ foreach(tree ${SLUICE_TEST_TREES})
       # One OpenMP thread per test by default: CTest runs tests side by side, and on a small shared
       # machine oversubscribed spinning OpenMP teams slow a test by orders of magnitude. Tests that
       # check thread-count independence set their thread counts themselves (omp_set_num_threads).
+      # The sanitizer presets set SLUICE_TEST_THREADS=2, so that every parallel region runs a team.
       doctest_discover_tests(test_${name} TEST_PREFIX "${name}: "
-                             PROPERTIES LABELS "${name}" ENVIRONMENT "OMP_NUM_THREADS=1")
+                             PROPERTIES LABELS "${name}" ENVIRONMENT "OMP_NUM_THREADS=${SLUICE_TEST_THREADS}")
     endif()
   endif()
 endforeach()
