@@ -35,6 +35,17 @@ std::array<double, K> blocks(int n, bool parallel, Pass&& pass) {
   return sum;
 }
 
+/// sum_i x[i] y[i] over [lo, hi) in eight interleaved partial sums (lane i - lo mod 8), added in
+/// a fixed tree: vectorised, and the same bits wherever the arrays lie and however many threads.
+inline double dot(const double* __restrict x, const double* __restrict y, int lo, int hi) {
+  double a[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int i = lo;
+  for (; i + 8 <= hi; i += 8)
+    for (int l = 0; l < 8; ++l) a[l] += x[i + l] * y[i + l];
+  for (int l = 0; i < hi; ++i, ++l) a[l] += x[i] * y[i];
+  return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+}
+
 }  // namespace
 
 void Bicgstab::set_matrix(const SparseMatrix& a, GridShape shape) {
@@ -140,9 +151,9 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
         const double ri = bs[i] - r[i];
         r[i] = r0[i] = ri;
         p[i] = v[i] = 0.0;
-        acc[0] += ri * ri;
-        acc[1] += bs[i] * bs[i];
       }
+      acc[0] = dot(r, r, lo, hi);
+      acc[1] = dot(bs, bs, lo, hi);
       return acc;
     });
   };
@@ -177,7 +188,7 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
     const double r0v = blocks<1>(n, parallel, [&](int blk, int lo, int hi) {
       product(y, v, blk, lo, hi);
       std::array<double, 1> acc{0.0};
-      for (int i = lo; i < hi; ++i) acc[0] += r0[i] * v[i];
+      acc[0] = dot(r0, v, lo, hi);
       return acc;
     })[0];
     alpha = rho / r0v;
@@ -193,10 +204,8 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
     const auto [tt, ts] = blocks<2>(n, parallel, [&](int blk, int lo, int hi) {
       product(z, t, blk, lo, hi);
       std::array<double, 2> acc{0.0, 0.0};
-      for (int i = lo; i < hi; ++i) {
-        acc[0] += t[i] * t[i];
-        acc[1] += t[i] * s[i];
-      }
+      acc[0] = dot(t, t, lo, hi);
+      acc[1] = dot(t, s, lo, hi);
       return acc;
     });
     omega = tt > 0.0 ? ts / tt : 0.0;
@@ -206,9 +215,9 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
       for (int i = lo; i < hi; ++i) {
         xs[i] += alpha * y[i] + omega * z[i];
         r[i] = s[i] - omega * t[i];
-        acc[0] += r[i] * r[i];
-        acc[1] += r0[i] * r[i];
       }
+      acc[0] = dot(r, r, lo, hi);
+      acc[1] = dot(r0, r, lo, hi);
       return acc;
     });
     rr = r2;
