@@ -87,10 +87,11 @@ CollisionEngine::CollisionEngine(const Domain& domain, CollisionParams params)
   }
   n_box_planes_ = planes_.size();
   if (!(params_.skin_fraction > 0.0) || !(params_.skin_margin >= 1.0) || params_.max_substeps < 1 ||
-      !(params_.speed_floor >= 0.0) || !(params_.max_bound_fraction > 0.0) || !(params_.neighbor_skin > 0.0))
+      !(params_.speed_floor >= 0.0) || !(params_.max_bound_fraction > 0.0) || !(params_.neighbor_skin > 0.0) ||
+      !(params_.neighbor_skin_adapt >= 1.0))
     throw std::invalid_argument(
         "CollisionParams: need skin_fraction > 0, skin_margin >= 1, speed_floor >= 0, max_bound_fraction > 0, "
-        "neighbor_skin > 0, max_substeps >= 1");
+        "neighbor_skin > 0, neighbor_skin_adapt >= 1, max_substeps >= 1");
 }
 
 void CollisionEngine::set_recorder(CollisionRecorder* recorder) {
@@ -292,16 +293,21 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   std::vector<std::uint32_t>& mem = sc.members;
   mem.clear();
   const std::uint32_t* nb = adj_.data();
-  // Two members and no wall (about half the clusters of a dense gas): the root's row is its one
-  // partner q and q's row is the root. Then the general path below would predict the one pair
-  // time for both, and after that collision (if any) neither predicts again (they have just
-  // collided with each other, and there is no wall), so that collision is the only event: it is
-  // queued alone, without the member search and predict_all, and runs through the same loop
-  // (bound check, broken-bound restart and statistics unchanged).
+  // Two members out of reach of every wall (about half the clusters of a dense gas): the root's
+  // row is its one partner q and q's row is the root. Then the general path below would predict
+  // the one pair time for both and no wall event (a wall farther than b + 2 eps at t_k is not
+  // reached while the bound holds, as for a particle without an edge), and after that collision
+  // (if any) neither predicts a pair again (they have just collided with each other), so that
+  // collision is the first event: it is queued alone, without the member search and
+  // predict_all, and runs through the same loop (bound check, re-predictions, broken-bound restart
+  // and statistics unchanged).
   std::uint32_t pair = kNone;
-  if (planes_.empty() && emark_[r] == estamp_ && aend_[r] - abeg_[r] == 1u) {
+  if (emark_[r] == estamp_ && aend_[r] - abeg_[r] == 1u) {
     const std::uint32_t q = nb[abeg_[r]];
-    if (emark_[q] == estamp_ && aend_[q] - abeg_[q] == 1u) pair = q;
+    if (emark_[q] == estamp_ && aend_[q] - abeg_[q] == 1u &&
+        (planes_.empty() || (!within_wall_reach(r, cpack_[r].x, 2.0 * eps_) &&
+                             !within_wall_reach(q, cpack_[q].x, 2.0 * eps_))))
+      pair = q;
   }
   mem.push_back(r);
   if (pair != kNone) {
@@ -618,8 +624,17 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
 }
 
 void CollisionEngine::rebuild_list(double bmax) {
+  // Adaptive factor (CollisionParams::neighbor_skin_adapt) from the age of the list it replaces, in
+  // drifts: 0, it died in the drift that built it; 2 or more, it lasted long.
+  if (list_ok_) {
+    const std::uint32_t age = dstamp_ - list_dstamp_;
+    if (age == 0) skin_adapt_ = std::min(params_.neighbor_skin_adapt, 1.25 * skin_adapt_);
+    else if (age >= 2) skin_adapt_ = std::max(1.0, skin_adapt_ / 1.25);
+  }
+  list_dstamp_ = dstamp_;
   // Skin: the configured one, but at least 4 b_max so that the list lasts more than one sub-interval.
-  const double skin = std::max(params_.neighbor_skin * skin_scale_ * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
+  const double skin =
+      std::max(params_.neighbor_skin * skin_scale_ * skin_adapt_ * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
   // Built from x_i(t_k) (cpack_, filled by prepare; unwrapped: the cell grid bins a coordinate
   // outside the box by its image, and the pair test is the minimum image).
   nl_.build(dom_, n_, skin, [this](std::size_t i) { return cpack_[i].x; },

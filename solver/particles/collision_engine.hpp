@@ -179,6 +179,11 @@ struct CollisionParams {
   /// collisions, so a larger skin saves list builds for little filter work (bench_collision_engine_profile,
   /// phi 0.05, one thread: skin 0.8 / 1.2 / 1.6 / 2.4 d gave 66 / 55 / 52 / 57 ms per drift). 0: off.
   double neighbor_skin_phi = 0.3;
+  /// Adaptive Verlet skin: a list that dies within the drift it was built in (fast particles cross
+  /// half the skin in one step) makes the next skin 1.25 times larger, up to this factor; a list
+  /// that outlives two drifts makes it 1.25 times smaller, down to 1. Results do not depend on it
+  /// (a plan parameter). 1: off.
+  double neighbor_skin_adapt = 2.0;
   /// Below this volume fraction (of the box) the sub-intervals are longer: skin_fraction f becomes
   /// c (1 + f) - 1 with c = (phi_ref / phi)^(1/3), at most 2, so that the spheres grown by their
   /// bounds fill the box as at phi_ref (K follows; results do not depend on it). 0: off.
@@ -486,6 +491,8 @@ class CollisionEngine {
   std::vector<std::uint32_t> roots_, redo_, attempt_, csize_;
   double boost_ = 1.0;  // K multiplier learnt from cluster sizes (see header)
   double skin_scale_ = 1.0;  // Verlet skin factor of this drift (CollisionParams::neighbor_skin_phi)
+  double skin_adapt_ = 1.0;  // adaptive Verlet skin factor (CollisionParams::neighbor_skin_adapt)
+  std::uint32_t list_dstamp_ = 0;  // dstamp_ of the drift that built the current list
   double skin_fraction_ = 0.2;  // skin_fraction of this drift (CollisionParams::skin_fraction_phi)
   std::vector<ClusterStats> cstats_;
   // counted_[r] == stamp_: cluster r's last attempt in this sub-interval finished and its cstats_

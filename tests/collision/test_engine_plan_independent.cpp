@@ -56,6 +56,8 @@ TEST_CASE("engine: bitwise identical results for different sub-interval plans (K
   plan([](CollisionParams& p) { p.max_substeps = 3; });            // K capped
   plan([](CollisionParams& p) { p.cluster_fraction = 0.0; p.cluster_floor = 4; });  // splits at once
   plan([](CollisionParams& p) { p.neighbor_skin = 0.3; p.hot_floor = 0; });        // small skin, many rebuilds
+  plan([](CollisionParams& p) { p.neighbor_skin = 0.3; p.hot_floor = 0; p.neighbor_skin_adapt = 1.0; });  // fixed small skin
+  plan([](CollisionParams& p) { p.neighbor_skin = 0.3; p.hot_floor = 0; p.neighbor_skin_adapt = 8.0; });  // skin grows far
 
   std::vector<test::EngineRun> runs;
   for (const CollisionParams& p : plans) runs.push_back(test::run_engine(sc, p, dt, steps, 1));
@@ -76,7 +78,8 @@ TEST_CASE("engine: bitwise identical results for different sub-interval plans (K
   CHECK(syncs.size() >= 5);
   CHECK(runs[7].st.rounds > runs[0].st.rounds);  // the forced splits added sub-intervals
   CHECK(runs[1].st.restarts > runs[2].st.restarts);  // tight bounds: more local restarts
-  CHECK(runs[8].st.list_builds > runs[0].st.list_builds);
+  CHECK(runs[9].st.list_builds > runs[0].st.list_builds);
+  CHECK(runs[10].st.list_builds < runs[9].st.list_builds);  // the adaptive skin saved builds
   CHECK(ref_run.st.pp_collisions > 2000);  // a dense, colliding scene (not a vacuous comparison)
   CHECK(ref_run.st.wall_collisions > 0);
 
