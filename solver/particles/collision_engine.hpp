@@ -48,7 +48,8 @@
 //    the grid's reach, when b_i + 2 eps <= S / 2), hot against hot by the same grid at t_k. The
 //    list is rebuilt at a sync time only when there are more than max(hot_floor, hot_fraction N)
 //    hot particles or b_max + 2 eps > S / 2, and it is kept across drifts when the store still
-//    holds exactly (bitwise) the positions and radii the last drift returned. The violators of a
+//    holds exactly (bitwise) the positions and radii the last drift returned; S grows when a list
+//    dies in the drift that built it (CollisionParams::neighbor_skin_adapt). The violators of a
 //    local restart (hot or not) get their new edges the same way, from the grid around x_p(t_k)
 //    and against the hot particles (their raised bounds must keep b + 2 eps <= S / 2, else a
 //    global restart); the grid's packed build positions pre-select the partners that are not
