@@ -261,16 +261,16 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
         impl_->bicgstab.solve(rhs, x, params_.tol, params_.max_iter, impl_->a.rows() >= kParallelRows);
     report = {r.iterations, r.residual, r.converged};
   } else {
-  std::visit(
-      [&](auto& s) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(s)>, std::monostate>) {
-          x = s->solveWithGuess(rhs, x);
-          report.iterations = static_cast<int>(s->iterations());
-          report.residual = s->error();
-          report.converged = s->info() == Eigen::Success;
-        }
-      },
-      impl_->solver);
+    std::visit(
+        [&](auto& s) {
+          if constexpr (!std::is_same_v<std::decay_t<decltype(s)>, std::monostate>) {
+            x = s->solveWithGuess(rhs, x);
+            report.iterations = static_cast<int>(s->iterations());
+            report.residual = s->error();
+            report.converged = s->info() == Eigen::Success;
+          }
+        },
+        impl_->solver);
   }
 
   if (singular) {
