@@ -48,13 +48,13 @@ inline double dot(const double* __restrict x, const double* __restrict y, int lo
 
 }  // namespace
 
-void Bicgstab::set_matrix(const SparseMatrix& a, GridShape shape) {
+void Bicgstab::set_matrix(const SparseMatrix& a, GridShape shape, bool same_pattern) {
   const int n = static_cast<int>(a.rows());
   const int* outer = a.outerIndexPtr();
   const int* inner = a.innerIndexPtr();
   const double* val = a.valuePtr();
-  const bool same = n == n_ && a.nonZeros() == nnz_ && std::equal(outer, outer + n + 1, outer_.begin()) &&
-                    std::equal(inner, inner + a.nonZeros(), inner_.begin());
+  const bool same = n == n_ && (same_pattern || (a.nonZeros() == nnz_ && std::equal(outer, outer + n + 1, outer_.begin()) &&
+                                                  std::equal(inner, inner + a.nonZeros(), inner_.begin())));
   if (!same) {
     // A new pattern: where each diagonal's coefficient of each row sits in the value array.
     n_ = n;

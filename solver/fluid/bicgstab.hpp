@@ -33,7 +33,8 @@ class Bicgstab {
  public:
   /// Takes the matrix (its values are copied) of a grid of this shape; the Jacobi preconditioner
   /// is its inverse diagonal (a zero diagonal entry counts as 1).
-  void set_matrix(const SparseMatrix& a, GridShape shape);
+  /// same_pattern: the caller knows the pattern is that of the last call (skips the comparison).
+  void set_matrix(const SparseMatrix& a, GridShape shape, bool same_pattern = false);
   /// x: initial guess in, solution out.
   BicgstabReport solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, double tol, int max_iter, bool parallel);
 

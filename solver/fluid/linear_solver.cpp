@@ -131,7 +131,8 @@ void LinearSolver::compute(const SparseMatrix& a) {
   }
   SparseMatrix& own = impl_->a;
   if (params_.method == Method::bicgstab && params_.precond == Preconditioner::jacobi) {
-    if (impl_->native && same_pattern(a, own)) {
+    const bool same = impl_->native && same_pattern(a, own);
+    if (same) {
       std::copy(a.valuePtr(), a.valuePtr() + a.nonZeros(), own.valuePtr());
     } else {
       own = a;
@@ -139,7 +140,7 @@ void LinearSolver::compute(const SparseMatrix& a) {
       impl_->singular = find_singular_components(own);
       impl_->native = true;
     }
-    impl_->bicgstab.set_matrix(own, shape_);
+    impl_->bicgstab.set_matrix(own, shape_, same);
     return;
   }
   if (!std::holds_alternative<std::monostate>(impl_->solver) && same_pattern(a, own)) {
