@@ -48,43 +48,76 @@ inline double dot(const double* __restrict x, const double* __restrict y, int lo
 
 }  // namespace
 
+void Bicgstab::set_offsets(GridShape shape) {
+  const int nx = shape.nx, nxy = shape.nx * shape.ny;
+  const std::array<int, 6> all{-1, 1, -nx, nx, -nxy, nxy};
+  const std::array<int, 3> cells{shape.nx, shape.ny, shape.nz};
+  diagonals_ = 0;
+  halo_ = 1;
+  for (int d = 0; d < 3; ++d)
+    if (cells[d] > 1)   // an axis of one cell has no neighbours
+      for (int side = 0; side < 2; ++side) {
+        slot_[diagonals_] = 2 * d + side;
+        offset_[diagonals_++] = all[2 * d + side];
+        halo_ = std::max(halo_, std::abs(all[2 * d + side]));
+      }
+}
+
+void Bicgstab::set_rows(int n) {
+  n_ = n;
+  exc_begin_.assign(kSumBlocks + 1, 0);
+  std::size_t q = 0;
+  for (int b = 0; b < kSumBlocks; ++b) {
+    const long hi = static_cast<long>(n) * (b + 1) / kSumBlocks;
+    while (q < exceptions_.size() && exceptions_[q].row < hi) ++q;
+    exc_begin_[b + 1] = static_cast<int>(q);
+  }
+  for (std::vector<double>* h : {&y_, &z_, &xh_}) h->assign(static_cast<std::size_t>(n) + 2 * halo_, 0.0);
+  dinv_.assign(n, 1.0);
+  rowsum_.assign(n, 0.0);
+}
+
+void Bicgstab::set_inverse_diagonal() {
+  const int n = n_;
+  const double* __restrict d = diag_ptr_;
+  double* __restrict dinv = dinv_.data();
+  double* __restrict rs = rowsum_.data();
+  for (int i = 0; i < n; ++i) {
+    dinv[i] = d[i] != 0.0 ? 1.0 / d[i] : 1.0;
+    rs[i] = d[i];
+  }
+  for (int k = 0; k < diagonals_; ++k) {
+    const double* __restrict c = coef_ptr_[k];
+    for (int i = 0; i < n; ++i) rs[i] += c[i];
+  }
+  for (const Exception& e : exceptions_) rs[e.row] += e.value;
+}
+
 void Bicgstab::set_matrix(const SparseMatrix& a, GridShape shape, bool same_pattern) {
   const int n = static_cast<int>(a.rows());
   const int* outer = a.outerIndexPtr();
   const int* inner = a.innerIndexPtr();
   const double* val = a.valuePtr();
-  const bool same = n == n_ && (same_pattern || (a.nonZeros() == nnz_ && std::equal(outer, outer + n + 1, outer_.begin()) &&
-                                                  std::equal(inner, inner + a.nonZeros(), inner_.begin())));
+  const bool same = stencil_ == nullptr && n == n_ &&
+                    (same_pattern || (a.nonZeros() == nnz_ && std::equal(outer, outer + n + 1, outer_.begin()) &&
+                                      std::equal(inner, inner + a.nonZeros(), inner_.begin())));
   if (!same) {
     // A new pattern: where each diagonal's coefficient of each row sits in the value array.
-    n_ = n;
+    stencil_ = nullptr;
     nnz_ = static_cast<long>(a.nonZeros());
     outer_.assign(outer, outer + n + 1);
     inner_.assign(inner, inner + nnz_);
-    const int nx = shape.nx, nxy = shape.nx * shape.ny;
-    const std::array<int, 6> all{-1, 1, -nx, nx, -nxy, nxy};
-    const std::array<int, 3> cells{shape.nx, shape.ny, shape.nz};
-    diagonals_ = 0;
-    halo_ = 1;
-    for (int d = 0; d < 3; ++d)
-      if (cells[d] > 1)   // an axis of one cell has no neighbours
-        for (int side = 0; side < 2; ++side) {
-          offset_[diagonals_++] = all[2 * d + side];
-          halo_ = std::max(halo_, std::abs(all[2 * d + side]));
-        }
+    set_offsets(shape);
     diag_pos_.assign(n, -1);
     for (int k = 0; k < diagonals_; ++k) {
       pos_[k].assign(n, -1);
       coef_[k].assign(n, 0.0);
+      coef_ptr_[k] = coef_[k].data();
     }
     diag_.assign(n, 0.0);
-    dinv_.assign(n, 1.0);
+    diag_ptr_ = diag_.data();
     exceptions_.clear();
-    exc_begin_.assign(kSumBlocks + 1, 0);
-    int block = 0;
     for (int i = 0; i < n; ++i) {
-      while (i >= static_cast<long>(n) * (block + 1) / kSumBlocks)
-        exc_begin_[++block] = static_cast<int>(exceptions_.size());
       for (int q = outer[i]; q < outer[i + 1]; ++q) {
         const int o = inner[q] - i;
         int k = 0;
@@ -97,34 +130,48 @@ void Bicgstab::set_matrix(const SparseMatrix& a, GridShape shape, bool same_patt
           exceptions_.push_back({i, inner[q], q, 0.0});
       }
     }
-    while (block < kSumBlocks) exc_begin_[++block] = static_cast<int>(exceptions_.size());
-    for (std::vector<double>* h : {&y_, &z_, &xh_}) h->assign(static_cast<std::size_t>(n) + 2 * halo_, 0.0);
+    set_rows(n);
   }
-  for (int i = 0; i < n; ++i) {
-    const double d = diag_pos_[i] >= 0 ? val[diag_pos_[i]] : 0.0;
-    diag_[i] = d;
-    dinv_[i] = d != 0.0 ? 1.0 / d : 1.0;
-  }
+  for (int i = 0; i < n; ++i) diag_[i] = diag_pos_[i] >= 0 ? val[diag_pos_[i]] : 0.0;
   for (int k = 0; k < diagonals_; ++k) {
     const int* pk = pos_[k].data();
     double* ck = coef_[k].data();
     for (int i = 0; i < n; ++i) ck[i] = pk[i] >= 0 ? val[pk[i]] : 0.0;
   }
   for (Exception& e : exceptions_) e.value = val[e.pos];
+  set_inverse_diagonal();
+}
+
+void Bicgstab::set_matrix(const StencilMatrix& m, GridShape shape) {
+  const int n = m.rows();
+  const auto& wraps = m.wraps();
+  if (stencil_ != &m || n != n_ || exceptions_.size() != wraps.size()) {
+    stencil_ = &m;
+    nnz_ = -1;
+    set_offsets(shape);
+    exceptions_.clear();
+    for (const StencilMatrix::Wrap& w : wraps) exceptions_.push_back({w.row, w.col, w.index, 0.0});   // rows ascending
+    set_rows(n);
+  }
+  diag_ptr_ = m.diagonal();
+  for (int k = 0; k < diagonals_; ++k) coef_ptr_[k] = m.slot_values(slot_[k]);
+  for (Exception& e : exceptions_) e.value = m.value(e.pos);
+  set_inverse_diagonal();
 }
 
 void Bicgstab::product(const double* x, double* v, int b, int lo, int hi) const {
-  const double* __restrict d = diag_.data();
+  const double* __restrict d = diag_ptr_;
   for (int i = lo; i < hi; ++i) v[i] = d[i] * x[i];
   for (int k = 0; k < diagonals_; ++k) {
-    const double* __restrict c = coef_[k].data();
+    const double* __restrict c = coef_ptr_[k];
     const double* __restrict xo = x + offset_[k];
     for (int i = lo; i < hi; ++i) v[i] += c[i] * xo[i];
   }
   for (int q = exc_begin_[b]; q < exc_begin_[b + 1]; ++q) v[exceptions_[q].row] += exceptions_[q].value * x[exceptions_[q].col];
 }
 
-BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, double tol, int max_iter, bool parallel) {
+BicgstabReport Bicgstab::solve(const double* b, double* x, double tol, int max_iter, bool parallel,
+                               InitialResidual* initial) {
   const int n = n_;
   for (Eigen::VectorXd* w : {&r_, &r0_, &p_, &v_, &s_, &t_})
     if (w->size() != n) w->setZero(n);
@@ -137,16 +184,33 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
   double* z = z_.data() + halo_;
   double* t = t_.data();
   double* xh = xh_.data() + halo_;
-  double* xs = x.data();
-  const double* bs = b.data();
+  double* xs = x;
+  const double* bs = b;
   const double* dinv = dinv_.data();
+  const double* rowsum = rowsum_.data();
 
-  // r = r0 = b - A x; p = v = 0.
-  const auto restart = [&] {
+  // The initial guess's mean, for its residual's normalisation (residual.hpp).
+  double xbar = 0.0;
+  if (initial)
+    xbar = blocks<1>(n, parallel, [&](int, int lo, int hi) {
+             double acc = 0.0;
+             for (int i = lo; i < hi; ++i) acc += xs[i];
+             return std::array<double, 1>{acc};
+           })[0] /
+           std::max(n, 1);
+
+  // r = r0 = b - A x; p = v = 0. with_initial: also the initial residual's two sums.
+  const auto restart = [&](bool with_initial) {
     std::copy(xs, xs + n, xh);
-    return blocks<2>(n, parallel, [&](int blk, int lo, int hi) {
-      std::array<double, 2> acc{0.0, 0.0};   // |r|^2, |b|^2
+    return blocks<4>(n, parallel, [&](int blk, int lo, int hi) {
+      std::array<double, 4> acc{0.0, 0.0, 0.0, 0.0};   // |r|^2, |b|^2, sum |r|, normalisation
       product(xh, r, blk, lo, hi);
+      if (with_initial)
+        for (int i = lo; i < hi; ++i) {
+          const double ax = r[i], ref = xbar * rowsum[i];
+          acc[2] += std::abs(bs[i] - ax);
+          acc[3] += std::abs(ax - ref) + std::abs(bs[i] - ref);
+        }
       for (int i = lo; i < hi; ++i) {
         const double ri = bs[i] - r[i];
         r[i] = r0[i] = ri;
@@ -157,9 +221,12 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
       return acc;
     });
   };
-  auto [rr, bb] = restart();
+  const auto first = restart(initial != nullptr);
+  double rr = first[0];
+  const double bb = first[1];
+  if (initial) *initial = {first[2], first[3]};
   if (bb == 0.0) {
-    x.setZero();
+    std::fill(xs, xs + n, 0.0);
     return {0, 0.0, true};
   }
   const double tol2 = tol * tol * bb;
@@ -170,7 +237,7 @@ BicgstabReport Bicgstab::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, dou
   while (rr > tol2 && it < max_iter) {
     if (std::abs(rho_new) < eps2 * r0_sq) {
       // r has become orthogonal to r0 to round-off: start again from the current x.
-      rr = r0_sq = rho_new = restart()[0];
+      rr = r0_sq = rho_new = restart(false)[0];
       rho = alpha = omega = 1.0;
       if (restarts++ == 0) it = 0;
     }

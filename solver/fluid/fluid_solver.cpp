@@ -57,8 +57,8 @@ FluidSolver::FluidSolver(FluidParams params)
       fields_(grid_),
       msys_(grid_, topo_),
       pc_(grid_, topo_),
-      lanes_{MomentumLane{StencilMatrix(grid_, topo_), LinearSolver(params_.momentum_solver, grid_.shape()), {}, {}},
-             MomentumLane{StencilMatrix(grid_, topo_), LinearSolver(params_.momentum_solver, grid_.shape()), {}, {}}},
+      lanes_{MomentumLane{StencilMatrix(grid_, topo_), LinearSolver(params_.momentum_solver, grid_.shape())},
+             MomentumLane{StencilMatrix(grid_, topo_), LinearSolver(params_.momentum_solver, grid_.shape())}},
       p_matrix_(grid_, topo_),
       // A kept operator serves the solves of several outer iterations: `auto` then takes the
       // crossover of two or more solves per factorisation.
@@ -82,10 +82,6 @@ FluidSolver::FluidSolver(FluidParams params)
   }
   flux_iter_.assign(static_cast<std::size_t>(grid_.total_faces()), 0.0);
   imbalance_.assign(n, 0.0);
-  for (MomentumLane& l : lanes_) {
-    l.b.setZero(grid_.cells());
-    l.x.setZero(grid_.cells());
-  }
   initialise_fluxes();
 }
 
@@ -115,18 +111,14 @@ void FluidSolver::initialise_fluxes() {
 }
 
 double FluidSolver::solve_component(MomentumLane& lane, int i, double& norm_out) {
-  const int n = grid_.cells();
   fill_momentum_matrix(grid_, topo_, msys_, i, lane.matrix);
-  lane.b = Eigen::Map<const Eigen::VectorXd>(msys_.b[i].data(), n);
-  lane.x = Eigen::Map<const Eigen::VectorXd>(fields_.u[i].data(), n);
-  const auto [res, norm] = residual_and_norm(lane.matrix.matrix(), lane.b, lane.x);
-  norm_out = norm;
-  lane.solver.compute(lane.matrix.matrix());
-  const LinearSolveReport r = lane.solver.solve(lane.b, lane.x);
+  lane.solver.compute(lane.matrix);
+  InitialResidual r0;
+  const LinearSolveReport r = lane.solver.solve(msys_.b[i].data(), fields_.u[i].data(), &r0);
+  norm_out = r0.norm;
   lane.iterations += r.iterations;
   lane.converged = lane.converged && r.converged;
-  Eigen::Map<Eigen::VectorXd>(fields_.u[i].data(), n) = lane.x;
-  return res;
+  return r0.residual;
 }
 
 void FluidSolver::velocity_gradients() {

@@ -118,7 +118,6 @@ class FluidSolver {
   struct MomentumLane {
     StencilMatrix matrix;
     LinearSolver solver;
-    Eigen::VectorXd b, x;
     int iterations = 0;
     bool converged = true;
   };

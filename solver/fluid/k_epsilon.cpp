@@ -117,7 +117,6 @@ void KEpsilon::assemble(const FlowView& v, int eq) {
   const double mu = p.mu, inv_relax = 1.0 / p.relax_turb, inv_dt = 1.0 / v.tc.dt;
   const KEpsilonConstants& kc = consts_;
   StencilMatrix& m = *m_[eq];
-  double* val = m.values();
   const CellArray& phi = eq == 0 ? k_ : eps_;
   const CellArray& phi_old = eq == 0 ? k_old_ : eps_old_;
   const double inv_sigma = 1.0 / (eq == 0 ? kc.sigma_k : kc.sigma_eps);
@@ -127,7 +126,7 @@ void KEpsilon::assemble(const FlowView& v, int eq) {
   for (int c = 0; c < n; ++c) {
     m.clear_row(c);
     if (t.solid(c) || (eq == 1 && wall_cell_[c])) {
-      val[m.diag_pos(c)] = 1.0;
+      m.add_diagonal(c, 1.0);
       b_[c] = t.solid(c) ? phi[c] : wall_eps_[c];
       continue;
     }
@@ -141,7 +140,7 @@ void KEpsilon::assemble(const FlowView& v, int eq) {
       const int nb = t.neighbour(c, s);
       if (nb >= 0) {
         const double diff = diff_f[fi];
-        val[m.nb_pos(c, s)] -= diff + std::max(-fo, 0.0);
+        m.add_neighbour(c, s, -(diff + std::max(-fo, 0.0)));
         ap += diff + std::max(fo, 0.0);
         if constexpr (Scheme::deferred) correction -= sign * corr_f[fi];   // fo (phi_f - phi_u)
         continue;
@@ -174,7 +173,7 @@ void KEpsilon::assemble(const FlowView& v, int eq) {
     }
     const double a_relaxed = ap * inv_relax;
     b += (a_relaxed - ap) * phi[c];
-    val[m.diag_pos(c)] += a_relaxed;
+    m.add_diagonal(c, a_relaxed);
     // Every part of b so far is >= 0; the lagged correction must not make the sum negative.
     b_[c] = b + std::max(correction, -b);
   }
@@ -233,19 +232,15 @@ TurbulenceReport KEpsilon::update(const FlowView& v) {
   for (int eq = 1; eq >= 0; --eq) {
     CellArray& phi = eq == 0 ? k_ : eps_;
     std::visit([&](auto scheme) { assemble<decltype(scheme)>(v, eq); }, convection_);
-    bv_ = Eigen::Map<const Eigen::VectorXd>(b_.data(), n);
-    xv_ = Eigen::Map<const Eigen::VectorXd>(phi.data(), n);
-    {
-      const auto [res, norm] = residual_and_norm(m_[eq]->matrix(), bv_, xv_);
-      rep.residual = std::max(rep.residual, res / std::max(norm, 1e-300));
-    }
-    solver_->compute(m_[eq]->matrix());
-    const LinearSolveReport lr = solver_->solve(bv_, xv_);
+    solver_->compute(*m_[eq]);
+    InitialResidual r0;
+    const LinearSolveReport lr = solver_->solve(b_.data(), phi.data(), &r0);
+    rep.residual = std::max(rep.residual, r0.residual / std::max(r0.norm, 1e-300));
     rep.iterations += lr.iterations;
     rep.converged = rep.converged && lr.converged;
     const double floor = eq == 0 ? kc.k_min : kc.eps_min;
 #pragma omp parallel for schedule(static)
-    for (int c = 0; c < n; ++c) phi[c] = std::max(xv_[c], floor);   // a NaN stays NaN (tests catch it)
+    for (int c = 0; c < n; ++c) phi[c] = std::max(phi[c], floor);   // a NaN stays NaN (tests catch it)
   }
   refresh_eddy_viscosity();
   return rep;

@@ -102,7 +102,6 @@ class KEpsilon {
   std::unique_ptr<LinearSolver> solver_;
   LinearSolverParams lp_;
   CellArray b_;
-  Eigen::VectorXd bv_, xv_;
 };
 
 }  // namespace sluice::fluid

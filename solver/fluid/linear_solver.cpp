@@ -12,6 +12,8 @@
 #include <variant>
 
 #include "solver/fluid/bicgstab.hpp"
+#include "solver/fluid/residual.hpp"
+#include "solver/fluid/stencil_matrix.hpp"
 
 namespace sluice::fluid {
 
@@ -74,6 +76,11 @@ struct LinearSolver::Impl {
   Direct direct;
   Bicgstab bicgstab;            // BiCGSTAB with Jacobi: the fused, allocation-free one
   bool native = false;          // bicgstab holds the current matrix
+  StencilMatrix* stencil = nullptr;   // the stencil of the last compute(StencilMatrix&), if that was last
+  // Singular blocks of each stencil seen (a property of the pattern and the boundary conditions,
+  // found once: linear_solver.hpp); a solver may serve a few stencils in turn (k and epsilon).
+  std::vector<std::pair<const StencilMatrix*, SingularComponents>> stencil_singular;
+  Eigen::VectorXd bw, xw;       // b and x of a pointer solve on the Eigen paths
 };
 
 namespace {
@@ -125,6 +132,7 @@ void LinearSolver::compute(const SparseMatrix& a) {
   if (a.rows() != n || a.cols() != n)
     throw std::invalid_argument("LinearSolver::compute: matrix is " + std::to_string(a.rows()) + " x " +
                                 std::to_string(a.cols()) + ", grid has " + std::to_string(n) + " cells");
+  impl_->stencil = nullptr;
   if (params_.method == Method::ldlt) {
     factorise(a);
     return;
@@ -175,6 +183,55 @@ void LinearSolver::compute(const SparseMatrix& a) {
                          : AnySolver{build<BiMg>(impl_->a, params_, shape_)};
       break;
   }
+}
+
+void LinearSolver::compute(StencilMatrix& m) {
+  const long n = static_cast<long>(shape_.nx) * shape_.ny * shape_.nz;
+  if (m.rows() != n)
+    throw std::invalid_argument("LinearSolver::compute: matrix has " + std::to_string(m.rows()) + " rows, grid has " +
+                                std::to_string(n) + " cells");
+  impl_->stencil = &m;
+  if (params_.method == Method::bicgstab && params_.precond == Preconditioner::jacobi) {
+    // Which rows sum to zero follows from the boundary conditions (linear_solver.hpp): found once.
+    auto& seen = impl_->stencil_singular;
+    auto it = std::find_if(seen.begin(), seen.end(), [&](const auto& e) { return e.first == &m; });
+    if (it == seen.end()) {
+      seen.emplace_back(&m, find_singular_components(m.matrix()));
+      it = seen.end() - 1;
+    }
+    if (it->second.count() > 0 || impl_->singular.count() > 0) impl_->singular = it->second;
+    impl_->bicgstab.set_matrix(m, shape_);
+    impl_->native = true;
+    return;
+  }
+  compute(m.matrix());
+  impl_->stencil = &m;
+}
+
+LinearSolveReport LinearSolver::solve(const double* b, double* x, InitialResidual* initial) {
+  StencilMatrix* m = impl_->stencil;
+  if (m == nullptr) throw std::logic_error("LinearSolver::solve (pointers) called before compute(StencilMatrix&)");
+  const int n = m->rows();
+  const bool native = params_.method == Method::bicgstab && params_.precond == Preconditioner::jacobi;
+  if (native && impl_->singular.count() == 0) {
+    InitialResidual r0;
+    const BicgstabReport r =
+        impl_->bicgstab.solve(b, x, params_.tol, params_.max_iter, n >= kParallelRows, initial ? &r0 : nullptr);
+    if (initial) *initial = r0;
+    return {r.iterations, r.residual, r.converged};
+  }
+  // Singular or an Eigen solver: through Eigen vectors (allocates).
+  Eigen::VectorXd& bw = impl_->bw;
+  Eigen::VectorXd& xw = impl_->xw;
+  bw = Eigen::Map<const Eigen::VectorXd>(b, n);
+  xw = Eigen::Map<const Eigen::VectorXd>(x, n);
+  if (initial) {
+    const auto [res, norm] = residual_and_norm(m->matrix(), bw, xw);
+    *initial = {res, norm};
+  }
+  const LinearSolveReport r = solve(bw, xw);
+  Eigen::Map<Eigen::VectorXd>(x, n) = xw;
+  return r;
 }
 
 void LinearSolver::factorise(const SparseMatrix& a) {
@@ -242,7 +299,8 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
   }
   if (!impl_->native && std::holds_alternative<std::monostate>(impl_->solver))
     throw std::logic_error("LinearSolver::solve called before compute");
-  if (b.size() != impl_->a.rows()) throw std::invalid_argument("LinearSolver::solve: rhs size mismatch");
+  const Eigen::Index rows = impl_->native && impl_->stencil ? impl_->stencil->rows() : impl_->a.rows();
+  if (b.size() != rows) throw std::invalid_argument("LinearSolver::solve: rhs size mismatch");
   if (x.size() != b.size()) x = Eigen::VectorXd::Zero(b.size());
 
   const SingularComponents& sc = impl_->singular;
@@ -259,7 +317,7 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
   LinearSolveReport report{0, 0.0, false};
   if (impl_->native) {
     const BicgstabReport r =
-        impl_->bicgstab.solve(rhs, x, params_.tol, params_.max_iter, impl_->a.rows() >= kParallelRows);
+        impl_->bicgstab.solve(rhs, x, params_.tol, params_.max_iter, rows >= kParallelRows);
     report = {r.iterations, r.residual, r.converged};
   } else {
     std::visit(

@@ -44,6 +44,14 @@
 
 namespace sluice::fluid {
 
+class StencilMatrix;
+
+/// The initial guess's residual as residual.hpp defines it: sum |b - A x| and its normalisation
+/// sum (|A x - xbar A 1| + |b - xbar A 1|).
+struct InitialResidual {
+  double residual = 0.0, norm = 0.0;
+};
+
 enum class Preconditioner { jacobi, ilu, multigrid };
 enum class Method { cg, bicgstab, ldlt, automatic };
 
@@ -84,8 +92,15 @@ class LinearSolver {
   /// (Re)analyses when the matrix changes: copies it, finds its singular blocks, builds the
   /// preconditioner (ldlt: factorises, analysing the pattern only the first time).
   void compute(const SparseMatrix& a);
+  /// The same from a stencil matrix. BiCGSTAB with Jacobi multiplies with its diagonal form
+  /// directly (no copy: `m` must stay unchanged until the last solve); the other methods copy its
+  /// compressed row form.
+  void compute(StencilMatrix& m);
   /// x: initial guess in, solution out (resized to zero if its size is wrong).
   LinearSolveReport solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  /// The same on n = rows values each, after compute(StencilMatrix&). initial: if given, receives
+  /// the initial guess's residual as residual.hpp defines it (of the unprojected system).
+  LinearSolveReport solve(const double* b, double* x, InitialResidual* initial = nullptr);
 
   [[nodiscard]] const LinearSolverParams& params() const noexcept { return params_; }
   /// The method in use (Method::automatic resolved).
@@ -96,6 +111,7 @@ class LinearSolver {
 
  private:
   void factorise(const SparseMatrix& a);
+
   struct Impl;
   LinearSolverParams params_;
   GridShape shape_;

@@ -213,13 +213,12 @@ void assemble_momentum(const FlowView& v, const FaceStencils<Scheme>& fs, const 
 inline void fill_momentum_matrix(const Grid& g, const Topology& t, const MomentumSystem& sys, int i,
                                  StencilMatrix& m) {
   const int n = g.cells(), ns = t.slots();
-  double* val = m.values();
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
     m.clear_row(c);
-    val[m.diag_pos(c)] += sys.a_p[i][c];
+    m.add_diagonal(c, sys.a_p[i][c]);
     for (int s = 0; s < ns; ++s)
-      if (const int pos = m.nb_pos(c, s); pos >= 0) val[pos] -= sys.a_nb[c * ns + s];
+      if (t.neighbour(c, s) >= 0) m.add_neighbour(c, s, -sys.a_nb[c * ns + s]);
   }
 }
 

@@ -225,22 +225,21 @@ bool assemble_pressure_correction(const FlowView& v, const MomentumSystem& sys, 
 
 void fill_pressure_matrix(const Topology& t, const PressureCorrectionSystem& pc, StencilMatrix& m) {
   const int n = static_cast<int>(pc.rhs.size()), ns = t.slots();
-  double* val = m.values();
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
     m.clear_row(c);
     if (t.solid(c)) {
-      val[m.diag_pos(c)] = 1.0;
+      m.add_diagonal(c, 1.0);
       continue;
     }
     double diag = 0.0;
     for (int s = 0; s < ns; ++s) {
       const double k = pc.coef[c * ns + s];
       diag += k;
-      if (t.neighbour(c, s) >= 0) val[m.nb_pos(c, s)] -= k;
+      if (t.neighbour(c, s) >= 0) m.add_neighbour(c, s, -k);
     }
     if (c == t.reference_cell()) diag *= 2.0;   // fixes the pressure level, keeps symmetry
-    val[m.diag_pos(c)] += diag;
+    m.add_diagonal(c, diag);
   }
 }
 

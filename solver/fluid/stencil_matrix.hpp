@@ -1,7 +1,14 @@
-// A row-major sparse matrix with the fixed (2 dim + 1)-point pattern of the fluid grid, and the
-// position of every stencil coefficient in its value array, so that each outer iteration refills
-// the values in parallel (one row per thread iteration, no allocation) instead of rebuilding.
-// Solid cells have only their diagonal (identity rows). Row index = cell index (grid.hpp).
+// A matrix with the fixed (2 dim + 1)-point pattern of the fluid grid, held in diagonal form:
+// row c of A x is
+//   diagonal(c) x_c + sum_s coefficient(c, s) x_neighbour(c, s)
+// with one array per neighbour slot s, indexed by row (slot_values(s)[c]). A slot whose
+// neighbour is the cell at the regular offset (c - stride for a low slot, c + stride for a high
+// one) keeps its coefficient there; a periodic wrap keeps it in a short list (wraps()), a slot
+// whose neighbour is the cell itself (a periodic axis of one cell) adds to the diagonal. The
+// assembly adds into these arrays (one row per thread iteration, no allocation); the native
+// BiCGSTAB multiplies with them directly, and the compressed row form for Eigen's solvers is
+// refilled from them on request. Solid cells have only their diagonal (identity rows).
+// Row index = cell index (grid.hpp).
 #pragma once
 
 #include <vector>
@@ -14,20 +21,38 @@ class StencilMatrix {
  public:
   StencilMatrix(const Grid& g, const Topology& t);
 
-  [[nodiscard]] SparseMatrix& matrix() noexcept { return a_; }
-  [[nodiscard]] const SparseMatrix& matrix() const noexcept { return a_; }
-  [[nodiscard]] double* values() noexcept { return a_.valuePtr(); }
-  [[nodiscard]] int diag_pos(int c) const noexcept { return diag_[c]; }
-  /// Position of the coefficient of neighbour slot s of row c (-1 at a boundary). Two slots may
-  /// share a position (periodic axis of two cells), so values are accumulated, never assigned.
-  [[nodiscard]] int nb_pos(int c, int s) const noexcept { return nb_[c * slots_ + s]; }
-  /// Zeroes the values of row c.
-  void clear_row(int c) noexcept;
+  [[nodiscard]] int rows() const noexcept { return n_; }
+  [[nodiscard]] int slots() const noexcept { return slots_; }
+
+  /// Zeroes row c.
+  void clear_row(int c) noexcept {
+    vals_[c] = 0.0;
+    for (int s = 0; s < slots_; ++s) vals_[target_[c * slots_ + s]] = 0.0;
+  }
+  void add_diagonal(int c, double v) noexcept { vals_[c] += v; }
+  /// Adds v to the coefficient of neighbour slot s of row c; only for a slot with a neighbour.
+  void add_neighbour(int c, int s, double v) noexcept { vals_[target_[c * slots_ + s]] += v; }
+
+  [[nodiscard]] const double* diagonal() const noexcept { return vals_.data(); }
+  /// Coefficients of slot s by row: zero where the slot has no neighbour at its regular offset.
+  [[nodiscard]] const double* slot_values(int s) const noexcept { return vals_.data() + (1 + s) * static_cast<long>(n_); }
+  /// A periodic wrap: the coefficient of column `col` in row `row` is value(index).
+  struct Wrap {
+    int row, col, index;
+  };
+  [[nodiscard]] const std::vector<Wrap>& wraps() const noexcept { return wraps_; }
+  [[nodiscard]] double value(int index) const noexcept { return vals_[index]; }
+
+  /// The compressed row form, its values refilled from the diagonal form.
+  [[nodiscard]] const SparseMatrix& matrix();
 
  private:
-  int slots_;
+  int n_, slots_;
+  std::vector<double> vals_;   // diagonal, then each slot's array, then the wraps' values
+  std::vector<int> target_;    // [c * slots + s]: where that coefficient lives in vals_
+  std::vector<Wrap> wraps_;
   SparseMatrix a_;
-  std::vector<int> diag_, nb_;
+  std::vector<int> csr_diag_, csr_nb_;   // positions in a_'s value array (-1: no neighbour)
 };
 
 }  // namespace sluice::fluid
