@@ -111,7 +111,9 @@ void FluidSolver::initialise_fluxes() {
 }
 
 double FluidSolver::solve_component(MomentumLane& lane, int i, double& norm_out) {
-  fill_momentum_matrix(grid_, topo_, msys_, i, lane.matrix);
+  const bool shared = lane.assembly == assemblies_ && !lane.matrix.has_self_neighbours();
+  fill_momentum_matrix(grid_, topo_, msys_, i, lane.matrix, shared);
+  lane.assembly = assemblies_;
   lane.solver.compute(lane.matrix);
   InitialResidual r0;
   const LinearSolveReport r = lane.solver.solve(msys_.b[i].data(), fields_.u[i].data(), &r0);
@@ -205,6 +207,7 @@ void FluidSolver::outer_iteration(Turb& turb, const TimeCoefficients& tc, bool w
   pressure_gradient_now();
   velocity_gradients();
   assemble_momentum<Scheme>(view, std::get<FaceStencils<Scheme>>(stencils_), turb, msys_);
+  ++assemblies_;
   times_.assembly += seconds_since(t0);
 
   // The pressure-correction matrix depends on the momentum coefficients only: it is assembled

@@ -120,6 +120,7 @@ class FluidSolver {
     LinearSolver solver;
     int iterations = 0;
     bool converged = true;
+    long assembly = -1;   ///< the momentum assembly whose neighbour coefficients `matrix` holds
   };
   /// Fills and solves momentum component i in `lane`; returns its absolute residual before the
   /// solve, and the norm of its right-hand side in norm_out.
@@ -131,6 +132,7 @@ class FluidSolver {
   FluidFields fields_;
   MomentumSystem msys_;
   PressureCorrectionSystem pc_;
+  long assemblies_ = 0;   ///< momentum assemblies so far
   std::array<MomentumLane, 2> lanes_;   ///< lane 0: component 0 (all, on one thread); lane 1: the others
   StencilMatrix p_matrix_;
   LinearSolver p_solver_;

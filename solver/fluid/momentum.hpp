@@ -209,10 +209,17 @@ void assemble_momentum(const FlowView& v, const FaceStencils<Scheme>& fs, const 
   }
 }
 
-/// Writes the matrix of component i into `m` (parallel over rows).
+/// Writes the matrix of component i into `m` (parallel over rows). The components share their
+/// neighbour coefficients: with diagonal_only, `m` holds another component's matrix of the same
+/// assembly and only the diagonal is written.
 inline void fill_momentum_matrix(const Grid& g, const Topology& t, const MomentumSystem& sys, int i,
-                                 StencilMatrix& m) {
+                                 StencilMatrix& m, bool diagonal_only = false) {
   const int n = g.cells(), ns = t.slots();
+  if (diagonal_only) {
+#pragma omp parallel for schedule(static)
+    for (int c = 0; c < n; ++c) m.set_diagonal(c, sys.a_p[i][c]);
+    return;
+  }
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
     m.clear_row(c);

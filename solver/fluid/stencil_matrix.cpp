@@ -24,6 +24,7 @@ StencilMatrix::StencilMatrix(const Grid& g, const Topology& t) : n_(g.cells()), 
       trip.emplace_back(c, nb, 0.0);
       if (nb == c) {
         tg = c;
+        self_neighbours_ = true;
       } else if (nb != regular) {
         tg = next++;
         wraps_.push_back({c, nb, tg});

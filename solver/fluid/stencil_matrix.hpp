@@ -30,6 +30,10 @@ class StencilMatrix {
     for (int s = 0; s < slots_; ++s) vals_[target_[c * slots_ + s]] = 0.0;
   }
   void add_diagonal(int c, double v) noexcept { vals_[c] += v; }
+  /// Sets the diagonal of row c; only in a matrix without self-neighbours (no periodic axis of
+  /// one cell), whose diagonal is only what add_diagonal put there.
+  void set_diagonal(int c, double v) noexcept { vals_[c] = v; }
+  [[nodiscard]] bool has_self_neighbours() const noexcept { return self_neighbours_; }
   /// Adds v to the coefficient of neighbour slot s of row c; only for a slot with a neighbour.
   void add_neighbour(int c, int s, double v) noexcept { vals_[target_[c * slots_ + s]] += v; }
 
@@ -48,6 +52,7 @@ class StencilMatrix {
 
  private:
   int n_, slots_;
+  bool self_neighbours_ = false;
   std::vector<double> vals_;   // diagonal, then each slot's array, then the wraps' values
   std::vector<int> target_;    // [c * slots + s]: where that coefficient lives in vals_
   std::vector<Wrap> wraps_;
