@@ -24,6 +24,12 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 QUIET)
 find_package(fmt REQUIRED)
+# CHOLMOD (SuiteSparse) for the sparse direct pressure solve; Debian's package has no CMake config.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+add_library(sluice_cholmod INTERFACE)
+target_include_directories(sluice_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(sluice_cholmod INTERFACE ${CHOLMOD_LIBRARY})
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(SLUICE_WERROR)

@@ -2,7 +2,7 @@
 # Installs sluice's build and run dependencies from Debian 12 packages, only if missing (idempotent).
 # Arguments: further packages to install the same way (scripts/fuzz.sh: clang and libFuzzer).
 set -euo pipefail
-pkgs=(build-essential cmake libeigen3-dev libxsimd-dev libhdf5-dev hdf5-tools doctest-dev
+pkgs=(build-essential cmake libeigen3-dev libsuitesparse-dev libxsimd-dev libhdf5-dev hdf5-tools doctest-dev
       libtomlplusplus-dev libcli11-dev libfmt-dev libbenchmark-dev
       python3 python3-numpy python3-h5py python3-matplotlib "$@")
 missing=()

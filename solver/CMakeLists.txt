@@ -32,6 +32,7 @@ add_library(sluice_solver STATIC ${SLUICE_SOLVER_SOURCES} ${CMAKE_CURRENT_BINARY
 target_include_directories(sluice_solver PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sluice_solver PUBLIC sluice_kernels OpenMP::OpenMP_CXX Eigen3::Eigen
                       tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES})
+target_link_libraries(sluice_solver PRIVATE sluice_cholmod)
 target_compile_definitions(sluice_solver PUBLIC SLUICE_VERSION="${PROJECT_VERSION}")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

@@ -4,9 +4,11 @@
 #include "solver/fluid/linear_solver.hpp"
 
 #include <Eigen/IterativeLinearSolvers>
-#include <Eigen/SparseCholesky>
+#include <cholmod.h>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -34,19 +36,49 @@ using Owned = std::unique_ptr<S>;
 using AnySolver = std::variant<std::monostate, Owned<CgJacobi>, Owned<CgIc>, Owned<CgMg>, Owned<BiJacobi>,
                                Owned<BiIlut>, Owned<BiMg>>;
 
-using ColMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
-
-/// Eigen's LDL^T with its diagonal D readable without a copy (vectorD() returns one).
-struct Ldlt : Eigen::SimplicialLDLT<ColMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> {
-  [[nodiscard]] const Eigen::VectorXd& diagonal() const noexcept { return m_diag; }
-};
-
-/// Sparse direct LDL^T with the pattern analysed once.
+/// Sparse direct LDL^T (CHOLMOD, simplicial: its solve runs columns of equal pattern together),
+/// the pattern analysed once, the fill-reducing ordering CHOLMOD's choice (AMD or METIS, whichever
+/// fills less). The solve reuses CHOLMOD's work arrays, so it allocates nothing after the first.
 struct Direct {
-  Ldlt ldlt;
-  ColMatrix a;   // the matrix, column-major (for a symmetric matrix: the row-major arrays as they are)
-  Eigen::VectorXd work;   // the permuted right-hand side, kept so that a solve allocates nothing
+  cholmod_common cm{};
+  cholmod_factor* factor = nullptr;
+  cholmod_dense* x = nullptr;   // CHOLMOD's solution and work arrays (cholmod_solve2)
+  cholmod_dense* y = nullptr;
+  cholmod_dense* e = nullptr;
+  SparseMatrix a;               // the matrix, its pattern and values as analysed and factorised
   bool analysed = false;
+
+  Direct() {
+    cholmod_start(&cm);
+    cm.print = 0;                        // errors are reported by sluice, not printed
+    cm.supernodal = CHOLMOD_SIMPLICIAL;  // faster than supernodal on 2D grids (perf/README.md)
+    cm.final_ll = 0;                     // keep LDL^T
+  }
+  ~Direct() { release(); cholmod_finish(&cm); }
+  Direct(const Direct&) = delete;
+  Direct& operator=(const Direct&) = delete;
+  void release() {
+    if (factor) cholmod_free_factor(&factor, &cm);
+    for (cholmod_dense** d : {&x, &y, &e})
+      if (*d) cholmod_free_dense(d, &cm);
+  }
+  /// A view of `a` for CHOLMOD: the row-major arrays of a symmetric matrix read as columns, its
+  /// lower triangle used (stype -1).
+  cholmod_sparse view() {
+    cholmod_sparse s{};
+    s.nrow = s.ncol = static_cast<std::size_t>(a.rows());
+    s.nzmax = static_cast<std::size_t>(a.nonZeros());
+    s.p = a.outerIndexPtr();
+    s.i = a.innerIndexPtr();
+    s.x = a.valuePtr();
+    s.stype = -1;
+    s.itype = CHOLMOD_INT;
+    s.xtype = CHOLMOD_REAL;
+    s.dtype = CHOLMOD_DOUBLE;
+    s.sorted = 1;
+    s.packed = 1;
+    return s;
+  }
 };
 
 /// Whether two compressed matrices have the same size and non-zero pattern.
@@ -236,27 +268,36 @@ LinearSolveReport LinearSolver::solve(const double* b, double* x, InitialResidua
 
 void LinearSolver::factorise(const SparseMatrix& a) {
   Direct& d = impl_->direct;
-  const Eigen::Index n = a.rows();
   const Eigen::Index nnz = a.nonZeros();
   if (!a.isCompressed()) throw std::invalid_argument("LinearSolver (ldlt): the matrix must be compressed");
-  // Row-major storage read as column-major is the transpose: the same matrix when symmetric.
   if (d.analysed && same_pattern(a, d.a)) {
     std::copy(a.valuePtr(), a.valuePtr() + nnz, d.a.valuePtr());
   } else {
-    d.a = Eigen::Map<const ColMatrix>(n, n, nnz, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr());
-    d.a.makeCompressed();
-    d.ldlt.analyzePattern(d.a);
+    d.release();
+    d.a = a;
+    cholmod_sparse v = d.view();
+    d.factor = cholmod_analyze(&v, &d.cm);
+    if (d.factor == nullptr || d.cm.status < CHOLMOD_OK)
+      throw std::runtime_error("LinearSolver (ldlt): CHOLMOD could not analyse the matrix (status " +
+                               std::to_string(d.cm.status) + ")");
     d.analysed = true;
   }
-  d.ldlt.factorize(d.a);
-  if (d.ldlt.info() != Eigen::Success)
+  cholmod_sparse v = d.view();
+  const int ok = cholmod_factorize(&v, d.factor, &d.cm);
+  if (!ok || d.cm.status != CHOLMOD_OK || d.factor->minor < d.factor->n)
     throw std::runtime_error("LinearSolver (ldlt): factorisation failed (the matrix is not symmetric positive definite)");
-  // A zero pivot (a block without a fixed level) does not fail in factorize: refuse it here.
-  const auto& dg = d.ldlt.vectorD();
-  const double scale = dg.cwiseAbs().maxCoeff();
-  if (!(dg.minCoeff() > 1e-13 * scale))
+  // A tiny pivot (a block without a fixed level) does not fail in the factorisation: refuse it
+  // here. A simplicial LDL^T keeps D as the first entry of each column of L.
+  const auto* lp = static_cast<const int*>(d.factor->p);
+  const auto* lx = static_cast<const double*>(d.factor->x);
+  double dmin = std::numeric_limits<double>::infinity(), scale = 0.0;
+  for (std::size_t j = 0; j < d.factor->n; ++j) {
+    dmin = std::min(dmin, lx[lp[j]]);
+    scale = std::max(scale, std::abs(lx[lp[j]]));
+  }
+  if (!(dmin > 1e-13 * scale))
     throw std::runtime_error("LinearSolver (ldlt): the matrix is singular or indefinite (smallest pivot " +
-                             std::to_string(dg.minCoeff()) + ", largest " + std::to_string(scale) + ")");
+                             std::to_string(dmin) + ", largest " + std::to_string(scale) + ")");
 }
 
 LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
@@ -265,25 +306,21 @@ LinearSolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd&
     if (!d.analysed) throw std::logic_error("LinearSolver::solve called before compute");
     if (b.size() != d.a.rows()) throw std::invalid_argument("LinearSolver::solve: rhs size mismatch");
     x.resize(b.size());
-    // Eigen's solve step by step, without its temporaries: x = P^T L^-T D^-1 L^-1 P b.
-    Eigen::VectorXd& w = impl_->direct.work;
-    w.resize(b.size());
-    const auto& perm = d.ldlt.permutationP().indices();
-    const auto& pinv = d.ldlt.permutationPinv().indices();
-    const Eigen::Index n = b.size();
-    if (perm.size() > 0)
-      for (Eigen::Index i = 0; i < n; ++i) w[perm[i]] = b[i];
-    else
-      w = b;
-    d.ldlt.matrixL().solveInPlace(w);
-    const Eigen::VectorXd& dg = d.ldlt.diagonal();
-    for (Eigen::Index i = 0; i < n; ++i) w[i] *= 1.0 / dg[i];
-    d.ldlt.matrixU().solveInPlace(w);
-    if (pinv.size() > 0)
-      for (Eigen::Index i = 0; i < n; ++i) x[pinv[i]] = w[i];
-    else
-      x = w;
-    // Residual without temporaries: the column-major arrays read by rows (symmetric matrix).
+    cholmod_dense bd{};
+    bd.nrow = bd.d = bd.nzmax = static_cast<std::size_t>(b.size());
+    bd.ncol = 1;
+    bd.x = const_cast<double*>(b.data());   // read only
+    bd.xtype = CHOLMOD_REAL;
+    bd.dtype = CHOLMOD_DOUBLE;
+    // cholmod_solve2 allocates its work array Y as nr x n (leading dimension nr) but hands it back
+    // reshaped to one row, and reallocates it in the next call unless it has the shape it asks
+    // for: restore that shape (nzmax = nr n) so that the solve allocates nothing.
+    if (d.y != nullptr && d.y->ncol == static_cast<std::size_t>(b.size()) && d.y->ncol > 0)
+      d.y->nrow = d.y->d = d.y->nzmax / d.y->ncol;
+    if (!cholmod_solve2(CHOLMOD_A, d.factor, &bd, nullptr, &d.x, nullptr, &d.y, &d.e, &d.cm))
+      throw std::runtime_error("LinearSolver (ldlt): CHOLMOD solve failed (status " + std::to_string(d.cm.status) + ")");
+    std::memcpy(x.data(), d.x->x, sizeof(double) * static_cast<std::size_t>(b.size()));
+    // Residual without temporaries.
     const int* outer = d.a.outerIndexPtr();
     const int* inner = d.a.innerIndexPtr();
     const double* val = d.a.valuePtr();

@@ -1,7 +1,8 @@
 // Linear solvers for the fluid equations: Eigen's preconditioned CG (symmetric pressure
 // correction) or BiCGSTAB (any matrix), with a Jacobi, incomplete-factorisation or geometric
-// multigrid preconditioner (multigrid.hpp); or a sparse direct LDL^T factorisation (Eigen's
-// SimplicialLDLT, approximate-minimum-degree ordering) for symmetric positive definite matrices.
+// multigrid preconditioner (multigrid.hpp); or a sparse direct LDL^T factorisation (CHOLMOD's
+// simplicial LDL^T, fill-reducing ordering by AMD or METIS, CHOLMOD's choice) for symmetric
+// positive definite matrices.
 // BiCGSTAB with Jacobi, the momentum and turbulence solver, is sluice's own (bicgstab.hpp):
 // allocation-free, its products on the grid's diagonals, the same iterates on any thread count.
 //

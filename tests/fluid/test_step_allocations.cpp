@@ -1,9 +1,8 @@
 // The transient fluid step allocates no heap memory once it has run: the seed fluid-only case
 // (k-epsilon, QUICK, Van Leer, PISO, direct pressure solve with a kept operator) is stepped a few
 // times, then malloc is counted over further steps in which the operator is kept. (A step that
-// sets the operator up allocates: Eigen's LDL^T permutes a copy of the matrix in every
-// factorisation.) The count comes
-// from interposing malloc and its kin in this test executable (glibc's __libc_* entry points);
+// sets the operator up may allocate inside CHOLMOD's factorisation.) The count comes from
+// interposing malloc and its kin in this test executable (glibc's __libc_* entry points);
 // sanitizer builds interpose malloc themselves, so there the test only runs the steps.
 #include <doctest/doctest.h>
 
