@@ -10,7 +10,8 @@
 // for each window of --window s of simulated time, the wall time per simulated second, the
 // engine's phase split of it (contact solve, edge graph = lists + clusters, events + restarts,
 // sync and the rest), the collisions (impacts) and slow contact events per step, the contact
-// network's active contacts and sweeps per step, the floor force over the window against the
+// network's active contacts and sweeps per step (of its slowest island), the contact updates per
+// active contact and step (sweeps that skip the quiet contacts and the converged islands), the floor force over the window against the
 // bed's weight, and the fastest grain at the window's end. A variant whose window takes longer
 // than --budget s of wall time stops there (the pure event engine on a large bed).
 //
@@ -133,9 +134,9 @@ int main(int argc, char** argv) {
   bench::print_header("bed_settling");
   std::printf("# dt %g s, window %g s, contact_iterations %d, contact_tolerance %g, budget %g s per window\n", kDt,
               window, iterations, tolerance, budget);
-  std::printf("%7s %6s %11s | %10s | %7s %7s %7s %7s | %9s %9s %9s %7s | %8s %10s\n", "N", "v_c", "window s",
+  std::printf("%7s %6s %11s | %10s | %7s %7s %7s %7s | %9s %9s %9s %7s %7s | %8s %10s\n", "N", "v_c", "window s",
               "wall s/s", "contact", "graph", "events", "other", "impacts", "slow ev", "contacts", "sweeps",
-              "F/W", "v_max m/s");
+              "upd/c", "F/W", "v_max m/s");
   for (const int n : ns)
     for (const double vc : speeds) {
       Bed b = make_bed(n, rain);
@@ -185,12 +186,13 @@ int main(int argc, char** argv) {
         const double tot = std::max(p.list + p.clusters + p.events + p.local_restarts + p.sync + p.other, 1e-300);
         double vmax = 0.0;
         for (std::size_t i = 0; i < b.store.size(); ++i) vmax = std::max(vmax, norm(b.store.velocity(i)));
-        std::printf("%7d %6.3f %5.2f-%5.2f | %10.3g | %6.0f%% %6.0f%% %6.0f%% %6.0f%% | %9.1f %9.1f %9.1f %7.1f | %8.4f %10.3g\n",
+        std::printf("%7d %6.3f %5.2f-%5.2f | %10.3g | %6.0f%% %6.0f%% %6.0f%% %6.0f%% | %9.1f %9.1f %9.1f %7.1f %7.1f | %8.4f %10.3g\n",
                     n, vc, wdw * window, (wdw + 1) * window, wall / window, 100.0 * p.contacts / tot,
                     100.0 * (p.list + p.clusters) / tot, 100.0 * (p.events + p.local_restarts) / tot,
                     100.0 * (p.sync + p.other - p.contacts) / tot, static_cast<double>(impacts) / per_window,
                     static_cast<double>(slow) / per_window, static_cast<double>(contacts) / per_window,
-                    static_cast<double>(sweeps) / per_window, floor / (per_window * kDt) / b.weight, vmax);
+                    static_cast<double>(sweeps) / per_window,
+                    static_cast<double>(p.contact_updates) / static_cast<double>(std::max<std::size_t>(contacts, 1)), floor / (per_window * kDt) / b.weight, vmax);
         std::fflush(stdout);
       }
       if (b.area > 0.0) {

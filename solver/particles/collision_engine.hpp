@@ -233,7 +233,8 @@ struct EngineProfile {
               hot_violators = 0,  // violators of local restarts that were or became hot
               wrap_syncs = 0,     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
               wakes = 0,          // local restarts because a particle with resting contacts had an event
-              contact_lists = 0;  // rebuilds of the enduring contacts' candidate list
+              contact_lists = 0,  // rebuilds of the enduring contacts' candidate list
+              contact_updates = 0;  // contact updates of the enduring-contact sweeps (sweeps x contacts, by island)
   double contacts = 0;            // time of the enduring-contact solve [s]
 };
 
@@ -540,6 +541,17 @@ class CollisionEngine {
   std::vector<std::uint64_t> cand_ids_;
   double cand_reach_ = 0.0, cand_skin_ = 0.0;
   std::vector<Contact> contacts_;
+  // The network's islands: union-find parents by particle, each contact's island, the contacts
+  // grouped by island (island s: isl_order_[isl_off_[s], isl_off_[s + 1])), a fill cursor.
+  std::vector<std::uint32_t> isl_parent_, isl_of_, isl_order_, isl_off_, isl_fill_;
+  // The sweeps' quiet test: moved_[i], the sum of the contact-point speed changes particle i has had
+  // in this solve; per contact, moved_ of its particles at its last update, the residual that update
+  // left, and the factor by which a change of its particles can change it (friction's cone).
+  struct Quiet {
+    double seen_i, seen_j, residual, coupling;
+  };
+  std::vector<double> moved_;
+  std::vector<Quiet> quiet_;
   std::vector<WarmStart> warm_;
   std::vector<std::uint32_t> rest_off_, rest_adj_;   // resting partners of i: rest_adj_[rest_off_[i], rest_off_[i+1])
   std::vector<std::uint32_t> awake_;

@@ -6,6 +6,8 @@
 // solved as one simultaneous perfectly inelastic impact with Coulomb friction, by projected
 // Gauss-Seidel sweeps over the contacts in a fixed order (kernels/collision/contact_impulse.hpp),
 // warm-started from the impulses the same contacts (by particle ids) carried in the last drift.
+// Each island of the network (connected by pair contacts) sweeps until it has converged, and a
+// sweep skips the contacts that cannot change by more than the tolerance (quiet contacts).
 // A contact with gap g > 0 may still close half of it (separation speed >= -g / (2 dt)), so a
 // grain settles onto its neighbours over a few steps without ever touching them at speed.
 // Serial and in a fixed order: the same bits on any number of threads.
@@ -198,30 +200,110 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
   for (const Contact& c : contacts_)
     if (c.acc.n > 0.0) apply(c, c.acc.n * c.n + c.acc.t);
 
-  // The first sweep plain (a lone contact is then solved exactly), the later ones over-relaxed:
-  // projected SOR contracts faster than Gauss-Seidel through a deep network. Where it stalls (no new
-  // least change for kStall sweeps: the projections of a jammed random packing can make it cycle)
-  // the rest of the sweeps are plain.
-  int sweeps = 0, best_at = 0;
-  double best = kInfinity;
-  bool plain = false;
-  while (!contacts_.empty() && sweeps < params_.contact_iterations) {
-    const double omega = sweeps == 0 || plain ? 1.0 : kOverRelax;
-    double change = 0.0;
-    for (Contact& c : contacts_) {
-      const auto [u2, w2] = other(c);
-      change = std::max(change, collision::contact_update(c.n, body_[c.i].u, spin_[c.i].w, *u2, *w2, c.a, c.b, c.mu,
-                                                          c.target, c.acc, omega));
+  // Islands: the connected components of the network (a wall connects nothing: its side stays at
+  // rest), each solved to its own convergence, so that islands that have converged stop sweeping
+  // while another still needs sweeps. Within an island the contacts keep the network's order.
+  const std::uint32_t nc = static_cast<std::uint32_t>(contacts_.size());
+  isl_parent_.resize(n_);
+  for (std::uint32_t i = 0; i < n; ++i) isl_parent_[i] = i;
+  auto find = [&](std::uint32_t i) {
+    while (isl_parent_[i] != i) i = isl_parent_[i] = isl_parent_[isl_parent_[i]];
+    return i;
+  };
+  for (const Contact& c : contacts_)
+    if (c.j < n) {
+      const std::uint32_t a = find(c.i), b = find(c.j);
+      if (a != b) isl_parent_[std::max(a, b)] = std::min(a, b);
     }
-    ++sweeps;
-    if (change <= tol_v) break;
-    if (change < best) {
-      best = change;
-      best_at = sweeps;
-    } else if (sweeps - best_at > kStall) {
-      plain = true;
+  // Islands numbered in the order of their first contacts; isl_order_ lists the contacts by island,
+  // island s at [isl_off_[s], isl_off_[s + 1]).
+  constexpr std::uint32_t kNoIsland = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t>& label = slot_;   // scratch by root (slot_ is rewritten by every cluster)
+  if (label.size() < n_) label.resize(n_);
+  for (const Contact& c : contacts_) label[find(c.i)] = kNoIsland;
+  isl_of_.resize(nc);
+  isl_off_.assign(1, 0u);
+  for (std::uint32_t k = 0; k < nc; ++k) {
+    std::uint32_t& l = label[find(contacts_[k].i)];
+    if (l == kNoIsland) {
+      l = static_cast<std::uint32_t>(isl_off_.size() - 1);
+      isl_off_.push_back(0u);
     }
+    isl_of_[k] = l;
+    ++isl_off_[l + 1];
   }
+  const std::size_t islands = isl_off_.size() - 1;
+  for (std::size_t s = 0; s < islands; ++s) isl_off_[s + 1] += isl_off_[s];
+  isl_order_.resize(nc);
+  isl_fill_.assign(isl_off_.begin(), isl_off_.end() - 1);
+  for (std::uint32_t k = 0; k < nc; ++k) isl_order_[isl_fill_[isl_of_[k]]++] = k;
+
+  // Quiet contacts: after its update a contact is left with the residual |1 - omega| / omega times
+  // the change it made (0 for a plain update); its next update can change it by at most
+  // omega (residual + m) (1 + mu K_t / K_n), m the contact-point speed changes its particles have had
+  // since (the cone's radius moves with l_n). Where that bound is below tol_v the update is skipped
+  // and the bound stands for its change, so the stopping test still covers every contact.
+  moved_.assign(n_, 0.0);
+  quiet_.resize(nc);
+  for (std::uint32_t k = 0; k < nc; ++k) {
+    const Contact& c = contacts_[k];
+    const double kn = c.a.inv_m + c.b.inv_m;
+    const double kt = kn + c.a.r * c.a.r * c.a.inv_i + c.b.r * c.b.r * c.b.inv_i;
+    quiet_[k] = Quiet{0.0, 0.0, 0.0, 1.0 + c.mu * kt / kn};
+  }
+
+  // Per island: the first sweep plain and complete (a lone contact is then solved exactly), the
+  // later ones over-relaxed: projected SOR contracts faster than Gauss-Seidel through a deep
+  // network. Where it stalls (no new least change for kStall sweeps: the projections of a jammed
+  // random packing can make it cycle) the rest of the island's sweeps are plain.
+  int max_sweeps = 0;
+  std::size_t updates = 0;
+  for (std::size_t s = 0; s < islands; ++s) {
+    const std::uint32_t* first = isl_order_.data() + isl_off_[s];
+    const std::uint32_t* last = isl_order_.data() + isl_off_[s + 1];
+    int sweeps = 0, best_at = 0;
+    double best = kInfinity;
+    bool plain = false;
+    while (sweeps < params_.contact_iterations) {
+      const double omega = sweeps == 0 || plain ? 1.0 : kOverRelax;
+      double change = 0.0;
+      for (const std::uint32_t* q = first; q != last; ++q) {
+        Contact& c = contacts_[*q];
+        Quiet& qt = quiet_[*q];
+        const bool pair = c.j < n;
+        if (sweeps > 0) {
+          const double m = (moved_[c.i] - qt.seen_i) + (pair ? moved_[c.j] - qt.seen_j : 0.0);
+          const double bound = omega * (qt.residual + m) * qt.coupling;
+          if (bound <= tol_v) {
+            change = std::max(change, bound);
+            continue;
+          }
+        }
+        const auto [u2, w2] = other(c);
+        Vec3d& u1 = body_[c.i].u;
+        Vec3d& w1 = spin_[c.i].w;
+        const Vec3d u1o = u1, w1o = w1, u2o = *u2, w2o = *w2;
+        const double ch = collision::contact_update(c.n, u1, w1, *u2, *w2, c.a, c.b, c.mu, c.target, c.acc, omega);
+        ++updates;
+        moved_[c.i] += norm(u1 - u1o) + c.a.r * norm(w1 - w1o);
+        if (pair) moved_[c.j] += norm(*u2 - u2o) + c.b.r * norm(*w2 - w2o);
+        qt.seen_i = moved_[c.i];
+        qt.seen_j = pair ? moved_[c.j] : 0.0;
+        qt.residual = std::abs(1.0 - omega) / omega * ch;
+        change = std::max(change, ch);
+      }
+      ++sweeps;
+      if (change <= tol_v) break;
+      if (change < best) {
+        best = change;
+        best_at = sweeps;
+      } else if (sweeps - best_at > kStall) {
+        plain = true;
+      }
+    }
+    max_sweeps = std::max(max_sweeps, sweeps);
+  }
+  prof_.contact_updates += updates;
 
   // A pair rests if it does not touch before t + dt: CollisionEngine::pair_time's expression for
   // two particles at the common time t (so the events would find the same).
@@ -259,7 +341,7 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
       rest_adj_[fill[c.i]++] = c.j;
       rest_adj_[fill[c.j]++] = c.i;
     }
-  st.contact_sweeps = static_cast<std::size_t>(sweeps);
+  st.contact_sweeps = static_cast<std::size_t>(max_sweeps);
   prof_.contacts += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 }
 
