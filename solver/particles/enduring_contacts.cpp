@@ -7,7 +7,8 @@
 // Gauss-Seidel sweeps over the contacts in a fixed order (kernels/collision/contact_impulse.hpp),
 // warm-started from the impulses the same contacts (by particle ids) carried in the last drift.
 // Each island of the network (connected by pair contacts) sweeps until it has converged, and a
-// sweep skips the contacts that cannot change by more than the tolerance (quiet contacts).
+// sweep skips the contacts that cannot change by more than the tolerance (quiet contacts), but the
+// last one, which tests the convergence, updates them all.
 // A contact with gap g > 0 may still close half of it (separation speed >= -g / (2 dt)), so a
 // grain settles onto its neighbours over a few steps without ever touching them at speed.
 // Serial and in a fixed order: the same bits on any number of threads.
@@ -242,7 +243,8 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
   // the change it made (0 for a plain update); its next update can change it by at most
   // omega (residual + m) (1 + mu K_t / K_n), m the contact-point speed changes its particles have had
   // since (the cone's radius moves with l_n). Where that bound is below tol_v the update is skipped
-  // and the bound stands for its change, so the stopping test still covers every contact.
+  // and the bound stands for its change. An island has converged only after a complete sweep (no
+  // skips) within the tolerance: skips leave residuals below tol_v that add up along a chain.
   moved_.assign(n_, 0.0);
   quiet_.resize(nc);
   for (std::uint32_t k = 0; k < nc; ++k) {
@@ -263,7 +265,7 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
     const std::uint32_t* last = isl_order_.data() + isl_off_[s + 1];
     int sweeps = 0, best_at = 0;
     double best = kInfinity;
-    bool plain = false;
+    bool plain = false, complete = true;   // complete: a sweep that updates every contact
     while (sweeps < params_.contact_iterations) {
       const double omega = sweeps == 0 || plain ? 1.0 : kOverRelax;
       double change = 0.0;
@@ -271,7 +273,7 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
         Contact& c = contacts_[*q];
         Quiet& qt = quiet_[*q];
         const bool pair = c.j < n;
-        if (sweeps > 0) {
+        if (!complete) {
           const double m = (moved_[c.i] - qt.seen_i) + (pair ? moved_[c.j] - qt.seen_j : 0.0);
           const double bound = omega * (qt.residual + m) * qt.coupling;
           if (bound <= tol_v) {
@@ -280,20 +282,30 @@ void CollisionEngine::solve_contacts(double t, double dt, DriftStats& st) {
           }
         }
         const auto [u2, w2] = other(c);
-        Vec3d& u1 = body_[c.i].u;
-        Vec3d& w1 = spin_[c.i].w;
-        const Vec3d u1o = u1, w1o = w1, u2o = *u2, w2o = *w2;
-        const double ch = collision::contact_update(c.n, u1, w1, *u2, *w2, c.a, c.b, c.mu, c.target, c.acc, omega);
+        const collision::ContactImpulse before = c.acc;
+        const double ch = collision::contact_update(c.n, body_[c.i].u, spin_[c.i].w, *u2, *w2, c.a, c.b, c.mu,
+                                                    c.target, c.acc, omega);
         ++updates;
-        moved_[c.i] += norm(u1 - u1o) + c.a.r * norm(w1 - w1o);
-        if (pair) moved_[c.j] += norm(*u2 - u2o) + c.b.r * norm(*w2 - w2o);
+        // The impulse's change dP = dl_n n + dl_t (dl_t in the plane) moves a side's contact point by
+        // |dP| / m + r^2 / I |dl_t|.
+        const double dn = c.acc.n - before.n, dt2 = norm2(c.acc.t - before.t);
+        const double dp = std::sqrt(dn * dn + dt2), dtm = std::sqrt(dt2);
+        moved_[c.i] += dp * c.a.inv_m + c.a.r * c.a.r * c.a.inv_i * dtm;
+        if (pair) moved_[c.j] += dp * c.b.inv_m + c.b.r * c.b.r * c.b.inv_i * dtm;
         qt.seen_i = moved_[c.i];
         qt.seen_j = pair ? moved_[c.j] : 0.0;
         qt.residual = std::abs(1.0 - omega) / omega * ch;
         change = std::max(change, ch);
       }
       ++sweeps;
-      if (change <= tol_v) break;
+      // Converged after a complete sweep within the tolerance; a sweep with skips within it is
+      // followed by a complete one.
+      if (change <= tol_v) {
+        if (complete) break;
+        complete = true;
+        continue;
+      }
+      complete = false;
       if (change < best) {
         best = change;
         best_at = sweeps;
