@@ -209,8 +209,9 @@ struct CollisionParams {
   /// simultaneous perfectly inelastic impact with Coulomb friction (projected Gauss-Seidel), and
   /// an event slower than it inside a drift has e = 0 and is counted as a contact, not a collision.
   double contact_speed = 0.0;
-  int contact_iterations = 1000;     ///< Gauss-Seidel sweeps per drift, at most
-  /// Sweeps stop when no contact's velocity changes by more than contact_tolerance * contact_speed.
+  int contact_iterations = 1000;     ///< Gauss-Seidel sweeps per drift and island of the network, at most
+  /// An island's sweeps stop after a complete sweep in which no contact's velocity changes by more
+  /// than contact_tolerance * contact_speed.
   double contact_tolerance = 1e-3;
 };
 
@@ -234,7 +235,7 @@ struct EngineProfile {
               wrap_syncs = 0,     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
               wakes = 0,          // local restarts because a particle with resting contacts had an event
               contact_lists = 0,  // rebuilds of the enduring contacts' candidate list
-              contact_updates = 0;  // contact updates of the enduring-contact sweeps (sweeps x contacts, by island)
+              contact_updates = 0;  // contact updates of the enduring-contact sweeps (quiet contacts skipped)
   double contacts = 0;            // time of the enduring-contact solve [s]
 };
 
@@ -242,7 +243,8 @@ struct DriftStats {
   std::size_t pp_collisions = 0, wall_collisions = 0, tc_elastic = 0, rounds = 0, restarts = 0;
   std::size_t list_builds = 0;  ///< Verlet-list rebuilds in this drift
   /// Enduring contacts (CollisionParams::contact_speed > 0): contacts of the network solved at the
-  /// drift's start (pairs, walls), its Gauss-Seidel sweeps, and events slower than contact_speed.
+  /// drift's start (pairs, walls), its Gauss-Seidel sweeps (of its slowest island), and events
+  /// slower than contact_speed.
   std::size_t contacts = 0, wall_contacts = 0, contact_sweeps = 0, contact_events = 0;
   double max_overlap = 0.0;  ///< largest relative overlap (1 - |r|/sigma) after the drift
 };
