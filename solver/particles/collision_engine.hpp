@@ -209,8 +209,9 @@ struct CollisionParams {
   /// simultaneous perfectly inelastic impact with Coulomb friction (projected Gauss-Seidel), and
   /// an event slower than it inside a drift has e = 0 and is counted as a contact, not a collision.
   double contact_speed = 0.0;
-  int contact_iterations = 1000;     ///< Gauss-Seidel sweeps per drift, at most
-  /// Sweeps stop when no contact's velocity changes by more than contact_tolerance * contact_speed.
+  int contact_iterations = 1000;     ///< Gauss-Seidel sweeps per drift and island of the network, at most
+  /// An island's sweeps stop after a complete sweep in which no contact's velocity changes by more
+  /// than contact_tolerance * contact_speed.
   double contact_tolerance = 1e-3;
 };
 
@@ -233,7 +234,8 @@ struct EngineProfile {
               hot_violators = 0,  // violators of local restarts that were or became hot
               wrap_syncs = 0,     // wrap-reach fallbacks: everybody synchronised and wrapped at a t_k
               wakes = 0,          // local restarts because a particle with resting contacts had an event
-              contact_lists = 0;  // rebuilds of the enduring contacts' candidate list
+              contact_lists = 0,  // rebuilds of the enduring contacts' candidate list
+              contact_updates = 0;  // contact updates of the enduring-contact sweeps (quiet contacts skipped)
   double contacts = 0;            // time of the enduring-contact solve [s]
 };
 
@@ -241,7 +243,8 @@ struct DriftStats {
   std::size_t pp_collisions = 0, wall_collisions = 0, tc_elastic = 0, rounds = 0, restarts = 0;
   std::size_t list_builds = 0;  ///< Verlet-list rebuilds in this drift
   /// Enduring contacts (CollisionParams::contact_speed > 0): contacts of the network solved at the
-  /// drift's start (pairs, walls), its Gauss-Seidel sweeps, and events slower than contact_speed.
+  /// drift's start (pairs, walls), its Gauss-Seidel sweeps (of its slowest island), and events
+  /// slower than contact_speed.
   std::size_t contacts = 0, wall_contacts = 0, contact_sweeps = 0, contact_events = 0;
   double max_overlap = 0.0;  ///< largest relative overlap (1 - |r|/sigma) after the drift
 };
@@ -540,6 +543,17 @@ class CollisionEngine {
   std::vector<std::uint64_t> cand_ids_;
   double cand_reach_ = 0.0, cand_skin_ = 0.0;
   std::vector<Contact> contacts_;
+  // The network's islands: union-find parents by particle, each contact's island, the contacts
+  // grouped by island (island s: isl_order_[isl_off_[s], isl_off_[s + 1])), a fill cursor.
+  std::vector<std::uint32_t> isl_parent_, isl_of_, isl_order_, isl_off_, isl_fill_;
+  // The sweeps' quiet test: moved_[i], the sum of the contact-point speed changes particle i has had
+  // in this solve; per contact, moved_ of its particles at its last update, the residual that update
+  // left, and the factor by which a change of its particles can change it (friction's cone).
+  struct Quiet {
+    double seen_i, seen_j, residual, coupling;
+  };
+  std::vector<double> moved_;
+  std::vector<Quiet> quiet_;
   std::vector<WarmStart> warm_;
   std::vector<std::uint32_t> rest_off_, rest_adj_;   // resting partners of i: rest_adj_[rest_off_[i], rest_off_[i+1])
   std::vector<std::uint32_t> awake_;
