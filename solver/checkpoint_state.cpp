@@ -23,11 +23,20 @@ namespace sluice {
 
 namespace {
 
-std::string join_lines(const std::vector<std::string>& v) {
-  std::string s;
-  for (const std::string& l : v) s.append(l).push_back('\n');
-  return s;
-}
+/// `base` followed by the digit `d` (0 to 9), held without a heap allocation: the names of
+/// per-component entries, which save_state writes after every step.
+class IndexedName {
+ public:
+  IndexedName(std::string_view base, std::size_t d) noexcept : n_(std::min(base.size(), sizeof buf_ - 1)) {
+    std::copy_n(base.data(), n_, buf_);
+    buf_[n_++] = static_cast<char>('0' + d % 10);
+  }
+  operator std::string_view() const noexcept { return {buf_, n_}; }   // implicit: passed as a name
+
+ private:
+  char buf_[64];
+  std::size_t n_;
+};
 
 std::vector<std::string> split_lines(const std::string& s) {
   std::vector<std::string> v;
@@ -44,8 +53,13 @@ std::vector<std::string> split_lines(const std::string& s) {
 void CollisionEngine::save_state(StateArchive& a) const {
   a.put("engine/t_last", t_last_);
   a.put("engine/boost", boost_);
-  std::vector<std::uint64_t> ka, kb;
-  std::vector<double> acc;
+  // Filled in place: the archive's arrays keep their capacity from one step to the next.
+  std::vector<std::uint64_t>& ka = a.u64_slot("engine/warm_a");
+  std::vector<std::uint64_t>& kb = a.u64_slot("engine/warm_b");
+  std::vector<double>& acc = a.f64_slot("engine/warm_impulse");
+  ka.clear();
+  kb.clear();
+  acc.clear();
   std::vector<WarmStart> warm;
   candidate_impulses(warm);
   for (const WarmStart& w : warm) {
@@ -53,9 +67,6 @@ void CollisionEngine::save_state(StateArchive& a) const {
     kb.push_back(w.b);
     acc.insert(acc.end(), {w.acc.n, w.acc.t.x, w.acc.t.y, w.acc.t.z});
   }
-  a.put_u("engine/warm_a", ka);
-  a.put_u("engine/warm_b", kb);
-  a.put("engine/warm_impulse", acc);
 }
 
 void CollisionEngine::load_state(const StateArchive& a) {
@@ -165,11 +176,11 @@ namespace sluice::fluid {
 void FluidSolver::save_state(StateArchive& a) const {
   const FluidFields& f = fields_;
   for (int d = 0; d < grid_.dim(); ++d) {
-    const std::string k = std::to_string(d);
-    a.put("fluid/u_" + k, f.u[d]);
-    a.put("fluid/u_old_" + k, f.u_old[d]);
-    a.put("fluid/u_old2_" + k, f.u_old2[d]);
-    a.put("fluid/source_" + k, f.source[d]);
+    const auto k = static_cast<std::size_t>(d);
+    a.put(IndexedName("fluid/u_", k), f.u[k]);
+    a.put(IndexedName("fluid/u_old_", k), f.u_old[k]);
+    a.put(IndexedName("fluid/u_old2_", k), f.u_old2[k]);
+    a.put(IndexedName("fluid/source_", k), f.source[k]);
   }
   a.put("fluid/p", f.p);
   a.put("fluid/flux", f.flux);
@@ -181,15 +192,16 @@ void FluidSolver::save_state(StateArchive& a) const {
   a.put("fluid/alpha_raw_old", f.alpha_raw_old);
   a.put("fluid/alpha_raw_old2", f.alpha_raw_old2);
   a.put("fluid/source_implicit", f.source_implicit);
-  a.put("fluid/drive_force", std::vector<double>{drive_.x, drive_.y, drive_.z});
+  a.put("fluid/drive_force", {drive_.x, drive_.y, drive_.z});
   a.put("fluid/time", time_);
   a.put_u("fluid/steps", static_cast<std::uint64_t>(steps_));
-  a.put("fluid/phase_times", std::vector<double>{times_.assembly, times_.momentum_solve, times_.pressure_factor,
-                                                 times_.pressure_solve, times_.correction, times_.turbulence});
+  a.put("fluid/phase_times", {times_.assembly, times_.momentum_solve, times_.pressure_factor, times_.pressure_solve,
+                              times_.correction, times_.turbulence});
   a.put_u("fluid/pressure_operator_setups", static_cast<std::uint64_t>(operator_setups_));
   // A kept pressure-correction operator is state: the next step may use it instead of its own.
   if (pc_.set && params_.pressure_matrix_tolerance > 0.0) {
-    for (int d = 0; d < grid_.dim(); ++d) a.put("fluid/pressure_operator/d_c_" + std::to_string(d), pc_.d_c[d]);
+    for (int d = 0; d < grid_.dim(); ++d)
+      a.put(IndexedName("fluid/pressure_operator/d_c_", static_cast<std::size_t>(d)), pc_.d_c[static_cast<std::size_t>(d)]);
     a.put("fluid/pressure_operator/coef", pc_.coef);
   }
   if (const auto* ke = std::get_if<KEpsilon>(&turb_)) ke->save_state(a);
@@ -265,7 +277,7 @@ namespace sluice::coupling {
 // --- Coupler: the drag of the last fluid step and the drag share (pressure_drag). The weights
 // and the pressure-gradient acceleration are recomputed by the gather that follows a load.
 void Coupler::save_state(StateArchive& a) const {
-  for (int d = 0; d < 3; ++d) a.put("coupling/previous_drag_" + std::to_string(d), drag_prev_[d]);
+  for (std::size_t d = 0; d < 3; ++d) a.put(IndexedName("coupling/previous_drag_", d), drag_prev_[d]);
   a.put("coupling/drag_share", share_);
 }
 
@@ -284,16 +296,16 @@ namespace sluice::fluid {
 // --- FieldAverage: the time integrals, the previous level and where the average stands.
 void FieldAverage::save_state(StateArchive& a) const {
   for (std::size_t k = 0; k < slots_; ++k) {
-    a.put("average/sum_" + std::to_string(k), sum_[k]);
-    a.put("average/last_" + std::to_string(k), last_[k]);
+    a.put(IndexedName("average/sum_", k), sum_[k]);
+    a.put(IndexedName("average/last_", k), last_[k]);
   }
   a.put_u("average/next", next_);
   a.put_u("average/have_last", have_last_ ? 1u : 0u);
   a.put("average/weight", weight_);
-  a.put("average/span", std::vector<double>{from_, to_});
+  a.put("average/span", {from_, to_});
 }
 
-void FieldAverage::load_state(const StateArchive& a) {
+void FieldAverage::load_state(const StateArchive& a, const FluidSolver& fs) {
   for (std::size_t k = 0; k < slots_; ++k) {
     a.get("average/sum_" + std::to_string(k), sum_[k], sum_[k].size());
     a.get("average/last_" + std::to_string(k), last_[k], last_[k].size());
@@ -304,6 +316,17 @@ void FieldAverage::load_state(const StateArchive& a) {
   const std::vector<double>& span = a.doubles("average/span", 2);
   from_ = span[0];
   to_ = span[1];
+  if (next_ == 0) return;
+  // The window's end may have moved (check_restart accepts that only when the checkpoint lies
+  // inside both windows): whether the checkpoint's level is kept follows this window, as in
+  // sample(). A checkpoint at the old window's end did not keep it; it is the loaded fluid's.
+  const double t1 = level_time(next_ - 1), t2 = level_time(next_);
+  const bool keep = t1 < window_.end && t2 > window_.start && t2 > t1;
+  if (keep && !have_last_) {
+    const auto src = sources(fs);
+    for (std::size_t k = 0; k < slots_; ++k) std::copy(src[k]->begin(), src[k]->end(), last_[k].begin());
+  }
+  have_last_ = keep;
 }
 
 }  // namespace sluice::fluid
@@ -313,32 +336,35 @@ namespace sluice {
 // --- OutputWriter: the snapshot count and the XDMF indices' entries (the files they name are
 // the run's earlier snapshots).
 void OutputWriter::save_state(StateArchive& a) const {
+  // Filled in place (after every step): the arrays and texts keep their capacity, and grow only
+  // when a snapshot adds an entry.
   a.put_u("output/snapshots", count_);
-  std::vector<double> t;
-  std::vector<std::uint64_t> count, omega;
-  std::vector<std::string> files;
+  std::vector<double>& t = a.f64_slot("output/particle_index_time");
+  std::vector<std::uint64_t>& count = a.u64_slot("output/particle_index_count");
+  std::vector<std::uint64_t>& omega = a.u64_slot("output/particle_index_omega");
+  std::string& files = a.text_slot("output/particle_index_files");
+  t.clear();
+  count.clear();
+  omega.clear();
+  files.clear();
   for (const XdmfIndex::Entry& e : index_.entries()) {
     t.push_back(e.time);
     count.push_back(e.count);
     omega.push_back(e.has_omega ? 1u : 0u);
-    files.push_back(e.h5_file);
+    files.append(e.h5_file).push_back('\n');
   }
-  a.put("output/particle_index_time", t);
-  a.put_u("output/particle_index_count", count);
-  a.put_u("output/particle_index_omega", omega);
-  a.put_text("output/particle_index_files", join_lines(files));
-  t.clear();
-  files.clear();
-  std::vector<std::uint64_t> avg;
+  std::vector<double>& ft = a.f64_slot("output/fluid_index_time");
+  std::vector<std::uint64_t>& avg = a.u64_slot("output/fluid_index_average");
+  std::string& ffiles = a.text_slot("output/fluid_index_files");
+  ft.clear();
+  avg.clear();
+  ffiles.clear();
   if (fluid_index_)
     for (const FluidXdmfIndex::Entry& e : fluid_index_->entries()) {
-      t.push_back(e.time);
+      ft.push_back(e.time);
       avg.push_back(e.average ? 1u : 0u);
-      files.push_back(e.h5_file);
+      ffiles.append(e.h5_file).push_back('\n');
     }
-  a.put("output/fluid_index_time", t);
-  a.put_u("output/fluid_index_average", avg);
-  a.put_text("output/fluid_index_files", join_lines(files));
 }
 
 void OutputWriter::load_state(const StateArchive& a) {

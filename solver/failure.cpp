@@ -55,19 +55,25 @@ std::string particle_failure(const ParticleStore& p, const Domain& dom, std::uin
 std::string fluid_failure(const fluid::FluidSolver& fs, std::uint64_t step, double t) {
   const fluid::Grid& g = fs.grid();
   const fluid::FluidFields& f = fs.fields();
-  std::vector<std::pair<const fluid::CellArray*, std::string>> fields;
-  const char* comp[3] = {"x", "y", "z"};
-  for (int d = 0; d < g.dim(); ++d) fields.emplace_back(&f.u[d], fmt::format("velocity ({}) [m/s]", comp[d]));
-  fields.emplace_back(&f.p, "pressure [Pa]");
-  fields.emplace_back(&f.alpha, "alpha_f");
+  // A fixed table of the checked fields: the check runs after every step and allocates nothing.
+  struct Checked {
+    const fluid::CellArray* a;
+    const char* name;
+  };
+  static constexpr const char* velocity[3] = {"velocity (x) [m/s]", "velocity (y) [m/s]", "velocity (z) [m/s]"};
+  std::array<Checked, 7> fields{};
+  std::size_t m = 0;
+  for (int d = 0; d < g.dim(); ++d) fields[m++] = {&f.u[static_cast<std::size_t>(d)], velocity[d]};
+  fields[m++] = {&f.p, "pressure [Pa]"};
+  fields[m++] = {&f.alpha, "alpha_f"};
   if (const auto* ke = std::get_if<fluid::KEpsilon>(&fs.turbulence())) {
-    fields.emplace_back(&ke->k(), "k [m^2/s^2]");
-    fields.emplace_back(&ke->epsilon(), "epsilon [m^2/s^3]");
+    fields[m++] = {&ke->k(), "k [m^2/s^2]"};
+    fields[m++] = {&ke->epsilon(), "epsilon [m^2/s^3]"};
   }
   const int n = g.cells();
   for (int c = 0; c < n; ++c)
-    for (const auto& [a, name] : fields)
-      if (!std::isfinite((*a)[static_cast<std::size_t>(c)])) {
+    for (std::size_t i = 0; i < m; ++i)
+      if (const auto& [a, name] = fields[i]; !std::isfinite((*a)[static_cast<std::size_t>(c)])) {
         const Vec3d x = g.centre(c);
         return fmt::format("step {} (t = {:.6g} s): the fluid cell ({}, {}, {}) centred at [{:.6g}, {:.6g}, {:.6g}] m has a "
                            "non-finite {}: {}",

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -36,15 +38,43 @@ const char* loop_kind(const Scene& sc) {
   return "particles without a solved fluid";
 }
 
+/// Why a checkpoint whose averaging window was `old` ("[start, end] s", case_fingerprint) cannot
+/// continue into a case whose window is `now` (empty: it can). The average so far, over
+/// [start, min(t, end)], is the new window's so far when the start is the same and the checkpoint's
+/// time t lies before both ends (a raised run.t_end moves the end of a window that leaves it out).
+std::string average_window_change(const std::string& old, const std::string& now, double t, double dt) {
+  double s0 = 0.0, e0 = 0.0, s1 = 0.0, e1 = 0.0;
+  if (std::sscanf(old.c_str(), "[%lf, %lf] s", &s0, &e0) != 2 || std::sscanf(now.c_str(), "[%lf, %lf] s", &s1, &e1) != 2)
+    return fmt::format("  fluid time average: {} in the checkpoint, {} in the case", old, now);
+  if (s0 != s1)
+    return fmt::format("  fluid.average.start: {} s in the checkpoint, {} s in the case (a restart may move the window's end, "
+                       "never its start)",
+                       s0, s1);
+  // The tolerance of FieldAverage's window bounds: a millionth of a step.
+  const double tol = 1e-6 * dt;
+  if (t > e0 + tol || t > e1 + tol)
+    return fmt::format("  fluid.average.end (run.t_end where left out): {} s in the checkpoint, {} s in the case (the "
+                       "window's end may change on restart only while the checkpoint, at t = {} s, lies before both ends)",
+                       e0, e1, t);
+  return {};
+}
+
 }  // namespace
 
 void save_particles(StateArchive& a, const ParticleStore& s) {
+  // Names spelt out: the last good state is saved after every step, without allocating.
+  static constexpr const char* position[3] = {"particles/position_x", "particles/position_y", "particles/position_z"};
+  static constexpr const char* velocity[3] = {"particles/velocity_x", "particles/velocity_y", "particles/velocity_z"};
+  static constexpr const char* omega[3] = {"particles/angular_velocity_x", "particles/angular_velocity_y",
+                                           "particles/angular_velocity_z"};
+  static constexpr const char* fluid[3] = {"particles/fluid_velocity_x", "particles/fluid_velocity_y",
+                                           "particles/fluid_velocity_z"};
   a.put_u("particles/id", s.id);
-  for (int k = 0; k < 3; ++k) {
-    a.put(fmt::format("particles/position_{}", axis_name[k]), s.x[k]);
-    a.put(fmt::format("particles/velocity_{}", axis_name[k]), s.u[k]);
-    if (s.fields().omega) a.put(fmt::format("particles/angular_velocity_{}", axis_name[k]), s.omega[k]);
-    if (s.fields().fluid_at_p) a.put(fmt::format("particles/fluid_velocity_{}", axis_name[k]), s.u_f[k]);
+  for (std::size_t k = 0; k < 3; ++k) {
+    a.put(position[k], s.x[k]);
+    a.put(velocity[k], s.u[k]);
+    if (s.fields().omega) a.put(omega[k], s.omega[k]);
+    if (s.fields().fluid_at_p) a.put(fluid[k], s.u_f[k]);
   }
   a.put("particles/diameter", s.d);
   if (s.fields().fluid_at_p) a.put("particles/alpha_f", s.alpha_f);
@@ -169,6 +199,7 @@ void check_restart(const StateArchive& a, const Scene& sc, const std::string& fi
   } catch (const CheckpointError& e) {
     throw CheckpointError(fmt::format("{}: error: not a complete checkpoint ({})", file, e.what()));
   }
+  const double t = a.scalar("meta/time");
   std::vector<std::string> diffs;
   const auto now = case_fingerprint(sc);
   for (const auto& [k, v] : now) {
@@ -179,7 +210,12 @@ void check_restart(const StateArchive& a, const Scene& sc, const std::string& fi
     }
     const std::size_t i = static_cast<std::size_t>(it - items.begin());
     const std::string& old = i < values.size() ? values[i] : std::string();
-    if (old != v) diffs.push_back(fmt::format("  {}: {} in the checkpoint, {} in the case", k, old, v));
+    if (old == v) continue;
+    if (k == "fluid time average" && old != "off" && v != "off") {
+      if (std::string why = average_window_change(old, v, t, sc.run.dt); !why.empty()) diffs.push_back(why);
+      continue;
+    }
+    diffs.push_back(fmt::format("  {}: {} in the checkpoint, {} in the case", k, old, v));
   }
   for (std::size_t i = 0; i < items.size(); ++i)
     if (std::none_of(now.begin(), now.end(), [&](const auto& kv) { return kv.first == items[i]; }))
@@ -190,10 +226,17 @@ void check_restart(const StateArchive& a, const Scene& sc, const std::string& fi
     for (const std::string& d : diffs) msg.append("\n").append(d);
     throw CheckpointError(msg);
   }
-  const double t = a.scalar("meta/time");
   if (t > sc.run.t_end)
     throw CheckpointError(fmt::format("{}: error: the checkpoint is at t = {} s, past run.t_end = {} s of {}", file, t,
                                       sc.run.t_end, case_file));
+  // A run whose t_end is no whole number of steps ends with a shorter step; continued past that
+  // end, the next step would span more than dt, which the uninterrupted run never takes.
+  const std::uint64_t step = a.count("meta/step");
+  if (t < sc.run.t_end && std::abs(static_cast<double>(step) * sc.run.dt - t) > 1e-6 * sc.run.dt)
+    throw CheckpointError(fmt::format("{}: error: the checkpoint is at t = {} s, after step {} that was shortened to the "
+                                      "run.t_end of its run (not {} x dt = {} s): continued to run.t_end = {} s, its next step "
+                                      "would be longer than dt",
+                                      file, t, step, step, static_cast<double>(step) * sc.run.dt, sc.run.t_end));
 }
 
 }  // namespace sluice

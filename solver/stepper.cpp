@@ -321,11 +321,9 @@ class RunControl {
 // The summary's counters and timers in a checkpoint (timers included: a continued run reports
 // the wall time of all its parts).
 void save_summary(StateArchive& a, const RunSummary& s) {
-  a.put_u("summary/counts", std::vector<std::uint64_t>{s.steps, s.pp_collisions, s.wall_collisions, s.tc_elastic,
-                                                       s.restarts, s.contact_pairs, s.contact_walls, s.contact_sweeps,
-                                                       s.contact_sweeps_max, s.contact_events, s.drifts});
-  a.put("summary/values", std::vector<double>{s.max_overlap, s.wall_kick, s.wall_drift, s.wall_fluid, s.wall_output,
-                                              s.wall_total});
+  a.put_u("summary/counts", {s.steps, s.pp_collisions, s.wall_collisions, s.tc_elastic, s.restarts, s.contact_pairs,
+                             s.contact_walls, s.contact_sweeps, s.contact_sweeps_max, s.contact_events, s.drifts});
+  a.put("summary/values", {s.max_overlap, s.wall_kick, s.wall_drift, s.wall_fluid, s.wall_output, s.wall_total});
 }
 
 void load_summary(const StateArchive& a, RunSummary& s) {
@@ -352,12 +350,10 @@ void load_summary(const StateArchive& a, RunSummary& s) {
 
 /// The fluid totals and the last step's report (the summary's residuals come from it).
 void save_fluid_summary(StateArchive& a, const FluidRunSummary& f, const fluid::StepReport& rep) {
-  a.put_u("summary/fluid_counts",
-          std::vector<std::uint64_t>{f.unconverged_steps, f.outer_iterations, f.momentum_iterations, f.pressure_iterations,
-                                     f.turbulence_iterations, f.linear_solves_converged ? 1u : 0u, f.converged ? 1u : 0u});
-  a.put("summary/fluid_last_step",
-        std::vector<double>{rep.momentum_residual[0], rep.momentum_residual[1], rep.momentum_residual[2],
-                            rep.continuity_residual, rep.mass_imbalance, rep.turbulence_residual});
+  a.put_u("summary/fluid_counts", {f.unconverged_steps, f.outer_iterations, f.momentum_iterations, f.pressure_iterations,
+                                   f.turbulence_iterations, f.linear_solves_converged ? 1u : 0u, f.converged ? 1u : 0u});
+  a.put("summary/fluid_last_step", {rep.momentum_residual[0], rep.momentum_residual[1], rep.momentum_residual[2],
+                                    rep.continuity_residual, rep.mass_imbalance, rep.turbulence_residual});
 }
 
 void load_fluid_summary(const StateArchive& a, FluidRunSummary& f, fluid::StepReport& rep) {
@@ -377,10 +373,9 @@ void load_fluid_summary(const StateArchive& a, FluidRunSummary& f, fluid::StepRe
 }
 
 void save_coupling_summary(StateArchive& a, const CouplingRunSummary& c, bool warned_floor) {
-  a.put_u("summary/coupling_counts", std::vector<std::uint64_t>{c.floored_steps, c.max_floored_cells, warned_floor ? 1u : 0u});
-  a.put("summary/coupling_values",
-        std::vector<double>{c.wall_coupling, c.min_alpha, c.to_fluid[0], c.to_fluid[1], c.to_fluid[2], c.to_particles[0],
-                            c.to_particles[1], c.to_particles[2], c.max_exchange_mismatch});
+  a.put_u("summary/coupling_counts", {c.floored_steps, c.max_floored_cells, warned_floor ? 1u : 0u});
+  a.put("summary/coupling_values", {c.wall_coupling, c.min_alpha, c.to_fluid[0], c.to_fluid[1], c.to_fluid[2],
+                                    c.to_particles[0], c.to_particles[1], c.to_particles[2], c.max_exchange_mismatch});
 }
 
 void load_coupling_summary(const StateArchive& a, CouplingRunSummary& c, bool& warned_floor) {
@@ -557,6 +552,7 @@ class RunBook {
       sum_.stopped_early = control_.stop_reason(progress_.elapsed());
       if (!sum_.stopped_early.empty()) break;
       if (control_.checkpoint_due(t)) checkpoint();
+      if (opt_.observer) opt_.observer(step, opt_.observer_data);
     }
 
     if (!sum_.stopped_early.empty()) {
@@ -731,7 +727,7 @@ class FluidSteps {
   }
   void load(const StateArchive& a) {
     fs_.load_state(a);
-    if (average_) average_->load_state(a);
+    if (average_) average_->load_state(a, fs_);
     load_fluid_summary(a, fsum_, rep_);
   }
   void begin() {

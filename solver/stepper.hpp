@@ -29,6 +29,7 @@
 #pragma once
 
 #include <csignal>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <ostream>
@@ -58,6 +59,10 @@ struct RunOptions {
   const volatile std::sig_atomic_t* stop_flag = nullptr;
   /// Stop the same way after the first step that ends at least this long after the start [s].
   std::optional<double> max_wall_time;
+  /// Called with `observer_data` after every step but the last, once the step's outputs and
+  /// checkpoint are done (tests: what happens between two calls is one whole step). Null: never.
+  void (*observer)(std::uint64_t step, void* data) = nullptr;
+  void* observer_data = nullptr;
 };
 
 /// Runs the scene from t = 0 (or the checkpoint's time) to run.t_end (a steady fluid: until

@@ -31,6 +31,10 @@ foreach(tree ${SLUICE_TEST_TREES})
       # machine oversubscribed spinning OpenMP teams slow a test by orders of magnitude. Tests that
       # check thread-count independence set their thread counts themselves (omp_set_num_threads).
       # The sanitizer presets set SLUICE_TEST_THREADS=2, so that every parallel region runs a team.
+      # tests/trust counts allocations and names their call sites (dladdr needs exported symbols).
+      if(name STREQUAL "trust")
+        set_target_properties(test_${name} PROPERTIES ENABLE_EXPORTS ON)
+      endif()
       doctest_discover_tests(test_${name} TEST_PREFIX "${name}: "
                              PROPERTIES LABELS "${name}" ENVIRONMENT "OMP_NUM_THREADS=${SLUICE_TEST_THREADS}")
     endif()

@@ -61,9 +61,11 @@ class FieldAverage {
   /// The mean velocity, the solver's u layout (components beyond dim empty).
   [[nodiscard]] std::array<CellArray, 3> mean_velocity() const;
   /// The sums so far into / from a checkpoint (solver/checkpoint_state.cpp). load_state expects an object
-  /// built from the same case; it throws CheckpointError on a missing or mis-sized entry.
+  /// built from the same case, whose window may end elsewhere if the checkpoint lies inside both
+  /// (a raised t_end), and `fs` loaded from the same checkpoint; it throws CheckpointError on a
+  /// missing or mis-sized entry.
   void save_state(StateArchive& a) const;
-  void load_state(const StateArchive& a);
+  void load_state(const StateArchive& a, const FluidSolver& fs);
 
  private:
   /// The solver's arrays of the averaged fields, in slot order.

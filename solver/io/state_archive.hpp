@@ -6,9 +6,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <initializer_list>
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -22,25 +25,33 @@ class CheckpointError : public std::runtime_error {
 };
 
 struct StateArchive {
-  std::map<std::string, std::vector<double>> f64;
-  std::map<std::string, std::vector<std::uint64_t>> u64;
-  std::map<std::string, std::string> text;
+  // Names are looked up as string views (std::less<>): filling an archive that already holds
+  // every entry (the last good state, refilled after every step) allocates nothing.
+  std::map<std::string, std::vector<double>, std::less<>> f64;
+  std::map<std::string, std::vector<std::uint64_t>, std::less<>> u64;
+  std::map<std::string, std::string, std::less<>> text;
 
-  void put(const std::string& name, const std::vector<double>& v) { f64[name] = v; }
+  /// The entry `name`, added empty if absent.
+  std::vector<double>& f64_slot(std::string_view name) { return slot(f64, name); }
+  std::vector<std::uint64_t>& u64_slot(std::string_view name) { return slot(u64, name); }
+  std::string& text_slot(std::string_view name) { return slot(text, name); }
+
+  void put(std::string_view name, const std::vector<double>& v) { f64_slot(name) = v; }
   template <class Alloc>
-  void put(const std::string& name, const std::vector<double, Alloc>& v) {
-    f64[name].assign(v.begin(), v.end());
+  void put(std::string_view name, const std::vector<double, Alloc>& v) {
+    f64_slot(name).assign(v.begin(), v.end());
   }
-  void put(const std::string& name, double v) { f64[name] = {v}; }
-  void put_u(const std::string& name, std::uint64_t v) { u64[name] = {v}; }
+  void put(std::string_view name, std::initializer_list<double> v) { f64_slot(name).assign(v); }
+  void put(std::string_view name, double v) { f64_slot(name).assign(1, v); }
+  void put_u(std::string_view name, std::uint64_t v) { u64_slot(name).assign(1, v); }
+  void put_u(std::string_view name, std::initializer_list<std::uint64_t> v) { u64_slot(name).assign(v); }
   template <class T>
-  void put_u(const std::string& name, const std::vector<T>& v) {
-    u64[name].assign(v.begin(), v.end());
+  void put_u(std::string_view name, const std::vector<T>& v) {
+    u64_slot(name).assign(v.begin(), v.end());
   }
-  void put_text(const std::string& name, std::string v) { text[name] = std::move(v); }
-
+  void put_text(std::string_view name, std::string_view v) { text_slot(name).assign(v); }
   /// Removes every entry whose name starts with `prefix`.
-  void erase_group(const std::string& prefix) {
+  void erase_group(std::string_view prefix) {
     const auto drop = [&](auto& m) {
       for (auto it = m.lower_bound(prefix); it != m.end() && it->first.compare(0, prefix.size(), prefix) == 0;)
         it = m.erase(it);
@@ -49,9 +60,8 @@ struct StateArchive {
     drop(u64);
     drop(text);
   }
-
-  [[nodiscard]] bool has(const std::string& name) const {
-    return f64.count(name) > 0 || u64.count(name) > 0 || text.count(name) > 0;
+  [[nodiscard]] bool has(std::string_view name) const {
+    return f64.find(name) != f64.end() || u64.find(name) != u64.end() || text.find(name) != text.end();
   }
   [[nodiscard]] const std::vector<double>& doubles(const std::string& name) const { return find(f64, name); }
   /// `name` with exactly n values.
@@ -86,6 +96,12 @@ struct StateArchive {
   }
 
  private:
+  template <class M>
+  static typename M::mapped_type& slot(M& m, std::string_view name) {
+    auto it = m.find(name);
+    if (it == m.end()) it = m.emplace(std::string(name), typename M::mapped_type{}).first;
+    return it->second;
+  }
   template <class M>
   static const typename M::mapped_type& find(const M& m, const std::string& name) {
     const auto it = m.find(name);

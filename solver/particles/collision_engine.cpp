@@ -1004,6 +1004,15 @@ void CollisionEngine::link_edges_serial() {
   }
   epairs_.clear();
   wallc_.clear();
+  // Grown geometrically: an insert into a cleared vector reserves exactly what it needs, and would
+  // reallocate at every new largest count.
+  std::size_t ne = hot_edges_.size(), nw_c = 0;
+  for (const Scratch& sc : scratch_) {
+    ne += sc.edges.size();
+    nw_c += sc.wallc.size();
+  }
+  if (ne > epairs_.capacity()) epairs_.reserve(std::max(ne, 2 * epairs_.capacity()));
+  if (nw_c > wallc_.capacity()) wallc_.reserve(std::max(nw_c, 2 * wallc_.capacity()));
   for (std::size_t t = 0; t < scratch_.size(); ++t) {
     epairs_.insert(epairs_.end(), scratch_[t].edges.begin(), scratch_[t].edges.end());
     wallc_.insert(wallc_.end(), scratch_[t].wallc.begin(), scratch_[t].wallc.end());
@@ -1531,14 +1540,10 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
           if (flag_[ti.root] && attempt_[ti.root] == ti.attempt) impacts_.push_back(ti.w);
         sc.impacts.clear();
         if (rec_) {
-          std::vector<records::WallImpact>& wall_out = rec_->wall_stage(0);
-          std::vector<records::PairImpact>& pair_out = rec_->pair_stage(0);
           for (const RecordSegment& g : sc.rec_segs)
             if (flag_[g.root] && attempt_[g.root] == g.attempt) {
-              wall_out.insert(wall_out.end(), sc.rec_wall.begin() + static_cast<std::ptrdiff_t>(g.wall_begin),
-                              sc.rec_wall.begin() + static_cast<std::ptrdiff_t>(g.wall_end));
-              pair_out.insert(pair_out.end(), sc.rec_pair.begin() + static_cast<std::ptrdiff_t>(g.pair_begin),
-                              sc.rec_pair.begin() + static_cast<std::ptrdiff_t>(g.pair_end));
+              rec_->stage_walls(0, sc.rec_wall.data() + g.wall_begin, sc.rec_wall.data() + g.wall_end);
+              rec_->stage_pairs(0, sc.rec_pair.data() + g.pair_begin, sc.rec_pair.data() + g.pair_end);
             }
           sc.rec_wall.clear();
           sc.rec_pair.clear();

@@ -52,11 +52,26 @@ void CollisionRecorder::begin_drift(int threads) {
   }
 }
 
+template <class T>
+void CollisionRecorder::append(std::vector<T>& v, const T* first, const T* last) {
+  const std::size_t n = v.size() + static_cast<std::size_t>(last - first);
+  if (n > v.capacity()) v.reserve(std::max(n, 2 * v.capacity()));
+  v.insert(v.end(), first, last);
+}
+
+void CollisionRecorder::stage_walls(int t, const records::WallImpact* first, const records::WallImpact* last) {
+  append(stages_[static_cast<std::size_t>(t)].wall, first, last);
+}
+
+void CollisionRecorder::stage_pairs(int t, const records::PairImpact* first, const records::PairImpact* last) {
+  append(stages_[static_cast<std::size_t>(t)].pair, first, last);
+}
+
 void CollisionRecorder::finish_drift() {
   const std::size_t w0 = wall_.size(), p0 = pair_.size();
   for (Stage& s : stages_) {
-    wall_.insert(wall_.end(), s.wall.begin(), s.wall.end());
-    pair_.insert(pair_.end(), s.pair.begin(), s.pair.end());
+    append(wall_, s.wall.data(), s.wall.data() + s.wall.size());
+    append(pair_, s.pair.data(), s.pair.data() + s.pair.size());
     s.wall.clear();
     s.pair.clear();
   }

@@ -89,6 +89,10 @@ class CollisionRecorder {
   /// The stage of thread t (0 <= t < threads of begin_drift); thread t alone may touch it.
   [[nodiscard]] std::vector<records::WallImpact>& wall_stage(int t) { return stages_[static_cast<std::size_t>(t)].wall; }
   [[nodiscard]] std::vector<records::PairImpact>& pair_stage(int t) { return stages_[static_cast<std::size_t>(t)].pair; }
+  /// Appends [first, last) to stage t (thread t alone), its buffer grown geometrically (kept
+  /// between drifts, it would otherwise be reallocated at every new largest drift).
+  void stage_walls(int t, const records::WallImpact* first, const records::WallImpact* last);
+  void stage_pairs(int t, const records::PairImpact* first, const records::PairImpact* last);
   /// Serial, once per drift: moves the staged records, in thread order, to the end of the run's
   /// sequences, sorts the part that this drift added (total order on all fields), and adds the
   /// drift's pair impacts to the per-id counts.
@@ -128,6 +132,9 @@ class CollisionRecorder {
   void load_state(const StateArchive& a);
 
  private:
+  /// v += [first, last), the capacity at least doubled when it grows.
+  template <class T>
+  static void append(std::vector<T>& v, const T* first, const T* last);
   struct Stage {
     std::vector<records::WallImpact> wall;
     std::vector<records::PairImpact> pair;

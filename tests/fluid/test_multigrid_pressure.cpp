@@ -100,7 +100,8 @@ TEST_CASE("Multigrid pressure: MG-CG on Neumann-walled matrices with a doubled r
   };
   // Tolerance 1e-12 on the relative residual for both iterative solves.
   constexpr double tol = 1e-12;
-  for (const auto& [name, c] : cases) {
+  for (const auto& [case_name, c] : cases) {
+    const auto& name = case_name;   // clang before 16 cannot capture a binding in CAPTURE's lambda
     CAPTURE(name);
     const SparseMatrix a = pressure_matrix(c);
     Eigen::VectorXd b = test::random_vector(a.rows(), 7);
@@ -200,7 +201,8 @@ TEST_CASE("Multigrid pressure: cavity and inlet/outflow channel flows equal thos
   channel.mu = 0.01;
   channel.dt = 0.05;
   channel.max_outer = 10;
-  for (const auto& [name, p] : {std::pair{std::string("cavity"), cavity}, std::pair{std::string("channel"), channel}}) {
+  for (const auto& [case_name, p] : {std::pair{std::string("cavity"), cavity}, std::pair{std::string("channel"), channel}}) {
+    const auto& name = case_name;   // clang before 16 cannot capture a binding in CAPTURE's lambda
     CAPTURE(name);
     const Flow mg = run(p, Preconditioner::multigrid, 3);
     const Flow jac = run(p, Preconditioner::jacobi, 3);

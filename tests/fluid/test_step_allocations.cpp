@@ -2,69 +2,19 @@
 // (k-epsilon, QUICK, Van Leer, PISO, direct pressure solve with a kept operator) is stepped a few
 // times, then malloc is counted over further steps in which the operator is kept. (A step that
 // sets the operator up allocates: Eigen's LDL^T permutes a copy of the matrix in every
-// factorisation.) The count comes
-// from interposing malloc and its kin in this test executable (glibc's __libc_* entry points);
-// sanitizer builds interpose malloc themselves, so there the test only runs the steps.
+// factorisation.) tests/support/count_allocations.hpp counts (not in sanitizer builds).
 #include <doctest/doctest.h>
 
-#include <atomic>
-#include <cstddef>
 #include <string>
 
 #include "solver/fluid/fluid_solver.hpp"
 #include "solver/io/case_file.hpp"
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define SLUICE_COUNT_MALLOC 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define SLUICE_COUNT_MALLOC 0
-#endif
-#endif
-#ifndef SLUICE_COUNT_MALLOC
-#define SLUICE_COUNT_MALLOC 1
-#endif
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-inline void count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if SLUICE_COUNT_MALLOC
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void* malloc(std::size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t m, std::size_t n) {
-  count();
-  return __libc_calloc(m, n);
-}
-void* realloc(void* p, std::size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(std::size_t a, std::size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** p, std::size_t a, std::size_t n) {
-  count();
-  *p = __libc_memalign(a, n);
-  return *p ? 0 : 12;   // ENOMEM
-}
-}
-#endif
+#include "tests/support/count_allocations.hpp"
 
 using namespace sluice;
 using namespace sluice::fluid;
+using sluice::testing::g_allocations;
+using sluice::testing::g_counting;
 
 TEST_CASE("fluid: a transient PISO step allocates nothing after the first steps") {
   const CaseParams c = read_case_file(std::string(SLUICE_SOURCE_DIR) + "/cases/seed_fluid_only/case.toml");

@@ -197,7 +197,8 @@ TEST_CASE("cli: usage errors are one short line each, with exit status 1") {
       {"", "sluice: error: no command: sluice run CASE.toml or sluice check CASE.toml"},
       {cat({"frobnicate ", good}), "sluice: error: unknown command 'frobnicate' (the commands are run and check)"},
   };
-  for (const auto& [args, message] : cases) {
+  for (const auto& [case_args, message] : cases) {
+    const auto& args = case_args;   // clang before 16 cannot capture a binding in CAPTURE's lambda
     CAPTURE(args);
     const Result r = run(exe, args, dir.path());
     CHECK(r.rc == 1);
