@@ -60,7 +60,8 @@ void CollisionEngine::save_state(StateArchive& a) const {
   ka.clear();
   kb.clear();
   acc.clear();
-  std::vector<WarmStart> warm;
+  // Scratch kept between calls: the last good state is saved after every step.
+  static thread_local std::vector<WarmStart> warm;
   candidate_impulses(warm);
   for (const WarmStart& w : warm) {
     ka.push_back(w.a);

@@ -50,7 +50,7 @@ void tally(std::uint64_t step, void* data) {
   auto& w = *static_cast<Tally*>(data);
   g_counting = false;
   const long n = std::min<long>(g_allocations.exchange(0), static_cast<long>(g_sites.size()));
-  const long setups = w.fluid->pressure_operator_setups();
+  const long setups = w.fluid ? w.fluid->pressure_operator_setups() : 0;
   if (w.setups >= 0) {   // not the first step of the run: counting covered the whole step
     if (setups != w.setups) {
       ++w.setup_steps;
@@ -130,3 +130,4 @@ TEST_CASE("coupled: a steady four-way step of the seed scene allocates nothing a
   CHECK_MESSAGE(w.counted == 0, w.first_sites);
 #endif
 }
+
