@@ -50,6 +50,7 @@ struct StateArchive {
     u64_slot(name).assign(v.begin(), v.end());
   }
   void put_text(std::string_view name, std::string_view v) { text_slot(name).assign(v); }
+
   /// Removes every entry whose name starts with `prefix`.
   void erase_group(std::string_view prefix) {
     const auto drop = [&](auto& m) {
@@ -60,6 +61,7 @@ struct StateArchive {
     drop(u64);
     drop(text);
   }
+
   [[nodiscard]] bool has(std::string_view name) const {
     return f64.find(name) != f64.end() || u64.find(name) != u64.end() || text.find(name) != text.end();
   }
