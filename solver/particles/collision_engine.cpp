@@ -135,6 +135,10 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   counted_.resize(n_, 0u);
   csize_.resize(n_);
   awake_.resize(n_, 0u);
+  lmark_.resize(n_, 0u);
+  clive_.resize(n_, 0u);
+  lbeg_.resize(n_);
+  lend_.resize(n_);
   if (t_last_.size() != n_) t_last_.assign(n_, -kInf);
   if (logs_) {
     if (pp_count_.size() != n_) pp_count_.assign(n_, 0u);
@@ -278,6 +282,46 @@ void CollisionEngine::predict_all(Scratch& sc, double t1) {
     }
 }
 
+void CollisionEngine::predict_live(Scratch& sc, double t1) {
+  // predict_all for the live members (visit_ == vstamp_) of a component: an edge between two of
+  // them is computed once (from its lower end) and offered to both, an edge to a straight flyer
+  // from the member's row and offered to the member only.
+  const std::vector<std::uint32_t>& mem = sc.members;
+  std::vector<Event>& best = sc.best;
+  best.resize(mem.size());
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    slot_[p] = static_cast<std::uint32_t>(k);
+    best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
+  }
+  const std::uint32_t* nb = adj_.data();
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    const std::uint32_t lp = last_[p];
+    for (std::uint32_t e = abeg_[p], end = aend_[p]; e < end; ++e) {
+      const std::uint32_t q = nb[e];
+      const bool both = visit_[q] == vstamp_;
+      if (both && q < p) continue;  // met from q's row
+      if (lp == q && last_[q] == p) continue;  // just collided with each other: receding
+      const std::uint32_t lo = std::min(p, q), hi = std::max(p, q);
+      const double tt = pair_time(lo, hi);
+      if (!(tt <= t1)) continue;
+      if (before(tt, lo, hi, best[k])) best[k] = Event{tt, lo, hi, p, q, count_[p], count_[q]};
+      if (both) {
+        Event& bq = best[slot_[q]];
+        if (before(tt, lo, hi, bq)) bq = Event{tt, lo, hi, q, p, count_[q], count_[p]};
+      }
+    }
+    predict_walls(p, best[k], t1);
+  }
+  for (const Event& b : best)
+    if (b.lo != kNone) {
+      prefetch_collision(b.owner);
+      sc.heap.push_back(b);
+      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+    }
+}
+
 void CollisionEngine::restore(std::uint32_t p) {
   body_[p] = saved_body_[p];
   if (rot_) spin_[p].w = saved_w_[p];
@@ -309,15 +353,31 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
                              !within_wall_reach(q, cpack_[q].x, 2.0 * eps_))))
       pair = q;
   }
-  mem.push_back(r);
-  if (pair != kNone) {
-    mem.push_back(pair);
-    if (touched_[r] == stamp_) restore(r);
-    if (touched_[pair] == stamp_) restore(pair);
+  // In a sub-interval's first round (nothing moved yet) a larger component starts with its live
+  // particles only (the ends of its live edges, those with a live wall): every other member flies
+  // straight and meets no wall and no other straight flyer, so it can only take part in an event
+  // with a member whose flight has changed, which predicts that event along its row; it joins the
+  // members at its first event (activate). The events are those of the whole component.
+  const bool live = live_members_ && pair == kNone && emark_[r] == estamp_;
+  if (live) {
+    for (std::uint32_t k = lbeg_[r], e = lend_[r]; k < e; ++k) {
+      const std::uint32_t p = live_[k];
+      visit_[p] = vstamp_;
+      mem.push_back(p);
+      prefetch_member(p);
+      __builtin_prefetch(&slot_[p], 1);
+    }
   } else {
+    mem.push_back(r);
     visit_[r] = vstamp_;
   }
-  for (std::size_t k = 0; k < mem.size() && pair == kNone; ++k) {
+  if (pair != kNone) {
+    mem.push_back(pair);
+    visit_[pair] = vstamp_;
+    if (touched_[r] == stamp_) restore(r);
+    if (touched_[pair] == stamp_) restore(pair);
+  }
+  for (std::size_t k = 0; k < mem.size() && pair == kNone && !live; ++k) {
     const std::uint32_t p = mem[k];
     if (touched_[p] == stamp_) restore(p);
     if (emark_[p] != estamp_) continue;  // no edge
@@ -337,7 +397,11 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   }
   // The state from before the sub-interval (x_i, u_i at the particle's own t_i <= t_k) is saved on
   // a particle's first event (most members of most clusters have none).
-  auto touch = [this](std::uint32_t p) {
+  auto touch = [this, &mem](std::uint32_t p) {
+    if (visit_[p] != vstamp_) {  // activate: a straight flyer's first event (live members only)
+      visit_[p] = vstamp_;
+      mem.push_back(p);
+    }
     if (touched_[p] == stamp_) return;
     touched_[p] = stamp_;
     saved_body_[p] = body_[p];
@@ -354,7 +418,9 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
 
   std::vector<Event>& heap = sc.heap;
   heap.clear();
-  if (pair == kNone) {
+  if (live) {
+    predict_live(sc, t1);
+  } else if (pair == kNone) {
     predict_all(sc, t1);
   } else {
     const std::uint32_t i = std::min(r, pair), j = std::max(r, pair);
@@ -986,6 +1052,10 @@ void CollisionEngine::link_edges_serial() {
     sc.edges.clear();
     sc.wallc.clear();
   }
+  // Live marks (live_pair, live_wall): written only for the row's own particle i and, through an
+  // atomic store of the same value, for its partner q (another thread's row may mark q too).
+  const std::uint32_t ls = ++lstamp_;
+  std::uint32_t* lmark = lmark_.data();
 #pragma omp parallel if (par_)
   {
     Scratch& sc = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
@@ -996,11 +1066,23 @@ void CollisionEngine::link_edges_serial() {
       const double ci = cp[i].c + eps2;
       for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
         const std::uint32_t q = nb[e];
-        if (edge_to(xi, ci, cp[q]) && !resting(i, q))
+        if (edge_to(xi, ci, cp[q]) && !resting(i, q)) {
           sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
+          if (live_pair(i, q, eps2)) {
+            std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+            std::atomic_ref<std::uint32_t>(lmark[q]).store(ls, std::memory_order_relaxed);
+          }
+        }
       }
-      if (nw && within_wall_reach(i, xi, eps2)) sc.wallc.push_back(i);
+      if (nw && within_wall_reach(i, xi, eps2)) {
+        sc.wallc.push_back(i);
+        if (live_wall(i, xi, eps2)) std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+      }
     }
+  }
+  for (const std::uint64_t pr : hot_edges_) {
+    const std::uint32_t i = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
+    if (live_pair(i, q, eps2)) lmark[i] = lmark[q] = ls;
   }
   epairs_.clear();
   wallc_.clear();
@@ -1064,14 +1146,35 @@ std::size_t CollisionEngine::label_clusters_serial() {
     parent[p] = root;
     ++csize_[root];
   }
+  // Only live components are processed: one without a live edge or a live wall has no event
+  // (its members fly straight), so processing it would change nothing. A component that a local
+  // restart merges into a live one is processed then, as a part of it.
+  // Each live component's live particles, grouped by root (counting sort, in involved_ order).
+  for (const std::uint32_t p : involved_)
+    if (lmark_[p] == lstamp_) {
+      const std::uint32_t r = parent[p];
+      if (clive_[r] != lstamp_) {
+        clive_[r] = lstamp_;
+        lend_[r] = 0;
+      }
+      ++lend_[r];
+    }
+  std::uint32_t lrun = 0;
   for (const std::uint32_t p : involved_)
     if (parent[p] == p) {
+      largest = std::max(largest, csize_[p]);
+      if (clive_[p] != lstamp_) continue;
       roots_.push_back(p);
       rmark_[p] = estamp_;
-      largest = std::max(largest, csize_[p]);
+      lbeg_[p] = lrun;
+      lrun += lend_[p];
+      lend_[p] = lbeg_[p];
     }
+  live_.resize(lrun);
+  for (const std::uint32_t p : involved_)
+    if (lmark_[p] == lstamp_) live_[lend_[parent[p]]++] = p;
   for (const std::uint32_t p : wallc_)
-    if (emark_[p] != estamp_) {
+    if (emark_[p] != estamp_ && lmark_[p] == lstamp_) {
       roots_.push_back(p);
       rmark_[p] = estamp_;
     }
@@ -1331,6 +1434,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       for (Scratch& sc : scratch_) sc.done = StatSum{};
       undone_ = StatSum{};
       bool linked = false;
+      h_ = t1 - t0;
       if (fused_sync) {  // the prepare at t_k, the list check and the hot edges, then the graph
         fused_sync = false;
         const PrepArgs pa = prep_args(k, false);
@@ -1372,7 +1476,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         continue;
       }
       ++vstamp_;
+      live_members_ = !par_;  // the live lists exist for the serial graph (label_clusters_serial)
       process_all(roots_, t0, t1);
+      live_members_ = false;
       prof_.processed_clusters += roots_.size();
       prof_.events += clock.lap();
 

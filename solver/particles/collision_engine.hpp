@@ -368,6 +368,29 @@ class CollisionEngine {
     const double cut = ci + q.c;
     return norm2(mi_(q.x, xi)) < cut * cut;
   }
+  /// Whether the edge (i, q) can hold an event in this sub-interval (length h_): the straight
+  /// flights from x(t_k) (cpack_) come within sigma + 2 eps of each other in [0, h_]. An edge that
+  /// cannot is still an edge (a collision of i or q with a third particle changes its flight),
+  /// but a cluster without any live edge or live wall has no event at all (clusters_live).
+  [[nodiscard]] bool live_pair(std::uint32_t i, std::uint32_t q, double eps2) const noexcept {
+    const Vec3d r = mi_(cpack_[q].x, cpack_[i].x);
+    const Vec3d v = body_[q].u - body_[i].u;
+    const double rv = dot(r, v), vv = norm2(v);
+    // Closest approach at s = -r.v / |v|^2 if within [0, h_] (approaching), else at an end.
+    const double s = rv < 0.0 ? std::min(h_, -rv / vv) : 0.0;
+    const double m = body_[i].r + body_[q].r + eps2;
+    return norm2(r + v * s) < m * m;
+  }
+  /// Whether i's straight flight from x(t_k) comes within 2 eps of a plane in [0, h_].
+  [[nodiscard]] bool live_wall(std::uint32_t i, const Vec3d& xi, double eps2) const noexcept {
+    const Vec3d& u = body_[i].u;
+    const double ri = body_[i].r;
+    for (const WallPlane& pl : planes_) {
+      const double un = dot(pl.normal, u);
+      if (un < 0.0 && dot(pl.normal, xi) - pl.offset - ri + un * h_ < eps2) return true;
+    }
+    return false;
+  }
   struct alignas(64) Scratch {
     std::vector<Event> heap;
     std::vector<Event> best;           // predict_all: the members' first predictions
@@ -429,6 +452,7 @@ class CollisionEngine {
   void predict(std::uint32_t p, std::uint32_t r, Scratch& sc, double t1);
   void predict_walls(std::uint32_t p, Event& best, double t1) const noexcept;
   void predict_all(Scratch& sc, double t1);
+  void predict_live(Scratch& sc, double t1);
   [[nodiscard]] double pair_time(std::uint32_t a, std::uint32_t b) const noexcept;
   void restore(std::uint32_t p);
   [[nodiscard]] double max_overlap() const;
@@ -483,6 +507,16 @@ class CollisionEngine {
   std::vector<std::uint32_t> slot_;     // position of a particle in its cluster's member list
   std::vector<std::uint32_t> emark_, rmark_, deg_, abeg_, aend_, adj_, involved_, wallc_;
   std::uint32_t estamp_ = 0;
+  // Live particles of the sub-interval (lmark_ == lstamp_: a live edge or wall, live_pair and
+  // live_wall) and live components (clive_[root] == lstamp_): only those are processed.
+  std::vector<std::uint32_t> lmark_, clive_;
+  std::uint32_t lstamp_ = 0;
+  // The live particles of each live component with edges, [lbeg_[root], lend_[root]) of live_
+  // (label_clusters_serial), and whether process_cluster may start from them (live_members_: the
+  // first round of a sub-interval, in which no particle has been moved yet).
+  std::vector<std::uint32_t> live_, lbeg_, lend_;
+  bool live_members_ = false;
+  double h_ = 0.0;                      // length of the sub-interval being linked
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
   std::vector<std::uint32_t> parent_;
   int team_ = 1;                        // threads of link_edges' region (blocks of its scratch)
