@@ -442,9 +442,10 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   bool broken = false;
   auto within = [&](std::uint32_t q) {
     const Body& b = body_[q];
-    const double need = norm(b.x - cpack_[q].x) + norm(b.u) * (t1 - b.t);
+    const Vec3d ub = b.u - w_;  // in the moving frame
+    const double need = norm(b.x - w_ * (b.t - t0) - cpack_[q].x) + norm(ub) * (t1 - b.t);
     if (need <= bound_[q]) return true;
-    sc.violations.push_back(Violation{q, need + norm(b.u) * (b.t - t0)});
+    sc.violations.push_back(Violation{q, need + norm(ub) * (b.t - t0)});
     broken = true;
     return false;
   };
@@ -691,11 +692,12 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
 
 void CollisionEngine::rebuild_list(double bmax) {
   // Adaptive factor (CollisionParams::neighbor_skin_adapt) from the age of the list it replaces, in
-  // drifts: 0, it died in the drift that built it; 2 or more, it lasted long.
+  // drifts: 0 or 1, it died in the drift that built it or the next (a list rebuilt every drift
+  // costs more than the longer rows of a larger skin); 2 or more, it lasted long.
   if (list_ok_) {
     const std::uint32_t age = dstamp_ - list_dstamp_;
-    if (age == 0) skin_adapt_ = std::min(params_.neighbor_skin_adapt, 1.25 * skin_adapt_);
-    else if (age >= 2) skin_adapt_ = std::max(1.0, skin_adapt_ / 1.25);
+    if (age <= 1) skin_adapt_ = std::min(params_.neighbor_skin_adapt, 1.25 * skin_adapt_);
+    else skin_adapt_ = std::max(1.0, skin_adapt_ / 1.25);
   }
   list_dstamp_ = dstamp_;
   // Skin: the configured one, but at least 4 b_max so that the list lasts more than one sub-interval.
@@ -703,6 +705,7 @@ void CollisionEngine::rebuild_list(double bmax) {
       std::max(params_.neighbor_skin * skin_scale_ * skin_adapt_ * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
   // Built from x_i(t_k) (cpack_, filled by prepare; unwrapped: the cell grid bins a coordinate
   // outside the box by its image, and the pair test is the minimum image).
+  f_ = Vec3d{};  // the build positions are the frame's origin
   nl_.build(dom_, n_, skin, [this](std::size_t i) { return cpack_[i].x; },
             [this](std::size_t i) { return body_[i].r; }, par_, NeighborList::Rows::upper);
   x_build_.resize(n_);
@@ -738,11 +741,11 @@ void CollisionEngine::find_hot_edges() {
   // that cell (cell << 32 | index) and each cell's range is found by binary search.
   hot_cells_.clear();
   for (const std::uint32_t p : hot_)
-    hot_cells_.push_back(static_cast<std::uint64_t>(cl.cell_of_point(cp[p].x)) << 32 | p);
+    hot_cells_.push_back(static_cast<std::uint64_t>(cl.cell_of_point(cp[p].x - f_)) << 32 | p);
   std::sort(hot_cells_.begin(), hot_cells_.end());
   for (const std::uint64_t hc : hot_cells_) {
     const std::uint32_t p = static_cast<std::uint32_t>(hc);
-    cl.for_each_near(cp[p].x, [&](std::uint32_t q, const CellList::Packed&) {
+    cl.for_each_near(cp[p].x - f_, [&](std::uint32_t q, const CellList::Packed&) {
       if (hmark_[q] != hstamp_) edge(p, q);
     });
     cl.for_each_stencil_cell(static_cast<std::uint32_t>(hc >> 32), [&](std::uint32_t c) {
@@ -827,23 +830,24 @@ inline double CollisionEngine::prepare_one(std::size_t i, const PrepArgs& a, std
   } else {
     xk = b.x + b.u * (a.tk - b.t);
   }
-  const double bi = a.h * std::max(a.lo, norm(b.u) + a.add);
+  const double bi = a.h * std::max(a.lo, norm(b.u - a.w) + a.add);
   bound_[i] = bi;
   parent_[i] = static_cast<std::uint32_t>(i);  // the edge graph's reset (link_edges)
   deg_[i] = 0;
   csize_[i] = 0;
   cpack_[i] = Packed{xk, b.r + bi};
-  if (a.have && norm(mi_(xk, x_build_[i])) + bi + a.eps2 > a.half_skin) hot.push_back(static_cast<std::uint32_t>(i));
+  if (a.have && norm(mi_(xk - a.f, x_build_[i])) + bi + a.eps2 > a.half_skin) hot.push_back(static_cast<std::uint32_t>(i));
   return bi;
 }
 
 // Whether particle i (at xi) can reach one of the planes within its displacement bound plus the
 // contact tolerance eps2 over the sub-interval (then it is a singleton cluster for the wall events).
 bool CollisionEngine::within_wall_reach(std::uint32_t i, const Vec3d& xi, double eps2) const noexcept {
+  // The bound holds in the moving frame: towards a plane the particle moves at most b + h |w . n|.
   const double reach = bound_[i] + eps2;
   const double ri = body_[i].r;
   for (const WallPlane& pl : planes_)
-    if (dot(pl.normal, xi) - pl.offset - ri < reach) return true;
+    if (dot(pl.normal, xi) - pl.offset - ri < reach + h_ * std::abs(dot(pl.normal, w_))) return true;
   return false;
 }
 
@@ -882,6 +886,11 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
   const std::size_t nn = n_;
   int nteam = 1;
   bool linked = true;
+  // Live marks (live_pair, live_wall; atomic stores of one value: another block may mark a
+  // partner), then the live components (clive_ at the root), which alone label_clusters lists.
+  const std::uint32_t ls = ++lstamp_;
+  std::uint32_t* lmark = lmark_.data();
+  std::uint32_t* clive = clive_.data();
 #pragma omp parallel if (par_)
   {
     const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -929,13 +938,24 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
             ++deg[i];
             if (q < i1) ++deg[q];
             else sc.cross.push_back(pr);
+            if (live_pair(i, q, eps2)) {
+              std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+              std::atomic_ref<std::uint32_t>(lmark[q]).store(ls, std::memory_order_relaxed);
+            }
           }
         }
-        if (nw && within_wall_reach(i, xi, eps2)) sc.wallc.push_back(i);
+        if (nw && within_wall_reach(i, xi, eps2) && live_wall(i, xi, eps2)) {
+          sc.wallc.push_back(i);
+          std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+        }
       }
       for (const std::uint64_t pr : hot_edges_) {  // the hot edges whose lower end is in this block
         const std::uint32_t i = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
         if (i < i0 || i >= i1) continue;
+        if (live_pair(i, q, eps2)) {
+          std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+          std::atomic_ref<std::uint32_t>(lmark[q]).store(ls, std::memory_order_relaxed);
+        }
         sc.edges.push_back(pr);
         uf_unite(parent, i, q);
         ++deg[i];
@@ -960,14 +980,13 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
         emark_[i] = stamp;
         const std::uint32_t root = uf_find(parent, i);
         std::atomic_ref<std::uint32_t>(parent[i]).store(root, std::memory_order_relaxed);
+        if (std::atomic_ref<std::uint32_t>(lmark[i]).load(std::memory_order_relaxed) == ls)
+          std::atomic_ref<std::uint32_t>(clive[root]).store(ls, std::memory_order_relaxed);
         if (root >= i0) ++csize[root];
         else sc.rroots.push_back(root);
         abeg[i] = aend[i] = run;
         run += deg[i];
-        if (root == i) {
-          sc.roots.push_back(i);
-          rmark_[i] = stamp;
-        }
+        if (root == i) sc.roots.push_back(i);
       }
       sc.deg_sum = run;
 #pragma omp barrier
@@ -1015,11 +1034,16 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
 std::size_t CollisionEngine::label_clusters() {
   // The clusters to process: every component of link_edges' graph (its root: ascending index,
   // block after block), then every wall candidate without an edge; and the largest component.
+  // Live components only (link_edges marked them); the wall candidates were kept only if live.
   roots_.clear();
   std::uint32_t largest = 0;
   for (int t = 0; t < team_; ++t) {
     const Scratch& sc = scratch_[static_cast<std::size_t>(t)];
-    roots_.insert(roots_.end(), sc.roots.begin(), sc.roots.end());
+    for (const std::uint32_t r : sc.roots)
+      if (clive_[r] == lstamp_) {
+        roots_.push_back(r);
+        rmark_[r] = estamp_;
+      }
     largest = std::max(largest, sc.largest_c);
   }
   for (int t = 0; t < team_; ++t)
@@ -1293,27 +1317,43 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
   const std::ptrdiff_t nblocks = static_cast<std::ptrdiff_t>((n_ + kSumBlock - 1) / kSumBlock);
   std::vector<double>& block_sum = scratch_block_;
-  block_sum.assign(2 * static_cast<std::size_t>(nblocks), 0.0);  // sum |u|^2, sum r^3 per block
-  double vmax = 0.0, rmax = 0.0, dmin = kInf;
-#pragma omp parallel for schedule(static) reduction(max : vmax, rmax) reduction(min : dmin) if (par_)
+  // The frame velocity w_ (the mean velocity along the periodic axes) first, then the speeds in
+  // that frame.
+  block_sum.assign(4 * static_cast<std::size_t>(nblocks), 0.0);  // sum u, then sum |u - w|^2, sum r^3 per block
+  double rmax = 0.0, dmin = kInf;
+#pragma omp parallel for schedule(static) reduction(max : rmax) reduction(min : dmin) if (par_)
+  for (std::ptrdiff_t bk = 0; bk < nblocks; ++bk) {
+    Vec3d su{};
+    const std::size_t i1 = std::min(n_, static_cast<std::size_t>(bk + 1) * kSumBlock);
+    for (std::size_t i = static_cast<std::size_t>(bk) * kSumBlock; i < i1; ++i) {
+      su += body_[i].u;
+      rmax = std::max(rmax, body_[i].r);
+      dmin = std::min(dmin, 2.0 * body_[i].r);
+    }
+    for (int a = 0; a < 3; ++a) block_sum[4 * static_cast<std::size_t>(bk) + static_cast<std::size_t>(a)] = su[a];
+  }
+  w_ = Vec3d{};
+  for (std::size_t bk = 0; bk < static_cast<std::size_t>(nblocks); ++bk)
+    for (int a = 0; a < 3; ++a) w_[a] += block_sum[4 * bk + static_cast<std::size_t>(a)];
+  for (int a = 0; a < 3; ++a) w_[a] = dom_.periodic(a) ? w_[a] / static_cast<double>(n_) : 0.0;
+  double vmax = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : vmax) if (par_)
   for (std::ptrdiff_t bk = 0; bk < nblocks; ++bk) {
     double s = 0.0, s3 = 0.0;
     const std::size_t i1 = std::min(n_, static_cast<std::size_t>(bk + 1) * kSumBlock);
     for (std::size_t i = static_cast<std::size_t>(bk) * kSumBlock; i < i1; ++i) {
-      const double u2 = norm2(body_[i].u);
+      const double u2 = norm2(body_[i].u - w_);
       s += u2;
       s3 += body_[i].r * body_[i].r * body_[i].r;
       vmax = std::max(vmax, std::sqrt(u2));
-      rmax = std::max(rmax, body_[i].r);
-      dmin = std::min(dmin, 2.0 * body_[i].r);
     }
-    block_sum[2 * static_cast<std::size_t>(bk)] = s;
-    block_sum[2 * static_cast<std::size_t>(bk) + 1] = s3;
+    block_sum[4 * static_cast<std::size_t>(bk) + 1] = s;
+    block_sum[4 * static_cast<std::size_t>(bk) + 2] = s3;
   }
   double sum_u2 = 0.0, sum_r3 = 0.0;
   for (std::size_t bk = 0; bk < static_cast<std::size_t>(nblocks); ++bk) {
-    sum_u2 += block_sum[2 * bk];
-    sum_r3 += block_sum[2 * bk + 1];
+    sum_u2 += block_sum[4 * bk + 1];
+    sum_r3 += block_sum[4 * bk + 2];
   }
   // Verlet skin scale for dilute systems (CollisionParams::neighbor_skin_phi): the volume
   // fraction of the box, from fixed-block sums (thread-count independent, like K).
@@ -1383,8 +1423,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   // Positions x_i(t_k) are computed on the fly (cpack_); advance (the wrap-reach fallback only):
   // synchronise everybody at t_k = sync_[k] and wrap periodic axes, in the same pass.
   auto prep_args = [&](std::size_t k, bool advance) {
-    return PrepArgs{sync_[k], sync_[k + 1] - sync_[k], margin * vf, (margin - 1.0) * vf, 0.5 * nl_.skin(), eps2,
-                    wrap_reach - moved, advance, list_ok_ && x_build_.size() == n_};
+    const double h = sync_[k + 1] - sync_[k];
+    return PrepArgs{sync_[k], h, margin * vf, (margin - 1.0) * vf, 0.5 * nl_.skin(), eps2,
+                    wrap_reach - moved - norm(w_) * h, w_, f_, advance, list_ok_ && x_build_.size() == n_};
   };
   auto prepare = [&](std::size_t k, bool advance) {
     const PrepArgs pa = prep_args(k, advance);
@@ -1501,8 +1542,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             bound_[p] = std::max(2.0 * bound_[p], margin * v.need);
             cpack_[p].c = body_[p].r + bound_[p];  // the new-edge search below reads it
             bmax_k = std::max(bmax_k, bound_[p]);
-            if (moved > 0.0 && bound_[p] > wrap_reach - moved) global = wrap_now = true;  // wrap-reach fallback
-            const double rp = norm(mi_(cpack_[p].x, x_build_[p])) + bound_[p] + eps2;
+            if (moved > 0.0 && bound_[p] > wrap_reach - moved - norm(w_) * (t1 - t0))
+              global = wrap_now = true;  // wrap-reach fallback
+            const double rp = norm(mi_(cpack_[p].x - f_, x_build_[p])) + bound_[p] + eps2;
             if (rp > half_skin) {
               if (bound_[p] + eps2 > half_skin) global = true;
               mark_hot(p);
@@ -1525,6 +1567,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
           for (const Violation& v : sc.violations) {
             const std::uint32_t p = v.p;
             const Vec3d xp = cpk[p].x;
+            const Vec3d xf = xp - f_;  // x_p(t_k) in the frame of the build positions
             const double cp = cpk[p].c + eps2;
             const double pre = cp + half_skin;
             auto test = [&](std::uint32_t q) {
@@ -1534,9 +1577,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
               if (!known) epairs_.push_back(static_cast<std::uint64_t>(std::min(p, q)) << 32 | std::max(p, q));
             };
-            nl_.cells().for_each_near(xp, [&](std::uint32_t q, const CellList::Packed& pq) {
+            nl_.cells().for_each_near(xf, [&](std::uint32_t q, const CellList::Packed& pq) {
               const double c = pre + pq.r;
-              if (norm2(mi_(pq.x, xp)) < c * c && q != p && hmark_[q] != hstamp_) test(q);
+              if (norm2(mi_(pq.x, xf)) < c * c && q != p && hmark_[q] != hstamp_) test(q);
             });
             for (const std::uint32_t q : hot_)
               if (q != p) test(q);
@@ -1658,14 +1701,23 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                " events in one drift (inelastic collapse? switch the TC model on with "
                                "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
     ++st.rounds;
-    moved += bmax_k;
+    moved += bmax_k + norm(w_) * (t1 - t0);  // the bounds hold in the moving frame
+    f_ += w_ * (t1 - t0);
+    // Kept within half a period: x(t_k) - f_ - x_build_ is then within the one shift of L that
+    // the minimum image makes (another image would only overstate D and make particles hot).
+    for (int a = 0; a < 3; ++a)
+      if (dom_.periodic(a)) {
+        const double len = dom_.length(a);
+        if (f_[a] > 0.5 * len) f_[a] -= len;
+        else if (f_[a] < -0.5 * len) f_[a] += len;
+      }
     // The bounds, x(t_k+1) and the list check for k + 1 (nobody is advanced, unless the wrap-reach
     // fallback must synchronise everybody at t_k+1).
     if (k + 2 < sync_.size()) {
       if (par_) fused_sync = true;
       else {
         prep = prepare(k + 1, false);
-        if (prep.second > wrap_reach - moved) prep = wrap_sync(k + 1);  // the fused path's test, same rounding
+        if (prep.second > prep_args(k + 1, false).wrap_left) prep = wrap_sync(k + 1);  // the fused path's test
       }
     } else {  // the drift's end: everybody advanced to t + dt and wrapped, fused with the copy back
               // to the store and the list-reuse record

@@ -14,17 +14,23 @@
 //    skin_fraction, boost, splits, the Verlet skin: test_engine_plan_independent). Everything that
 //    needs a common time uses x_i(t_k) = x_i + u_i (t_k - t_i), computed on the fly by prepare
 //    into cpack_ (edge filter, bounds check, hot test, list builds, violators' search).
-//  * Displacement bounds: particle i gets b_i = h max(skin_margin v_f, |u_i| + (skin_margin - 1) v_f),
-//    v_f = speed_floor * (rms speed at the start of the drift): its own flight plus room for
-//    speed-ups, with a floor so that a slow particle struck by a fast one keeps some room.
+//  * Moving frame: w = the particles' mean velocity along the periodic axes at the start of the
+//    drift (zero along the others; fixed-block sums). Only differences of positions at a common
+//    time and distances to walls across the walled axes enter the proofs below, and neither
+//    changes when every position is shifted by w (t - t_k); so the bounds are displacements in the
+//    frame moving with w, which in a carried suspension are several times shorter than in the
+//    box (fewer edges, and fewer sub-intervals, as K follows from the speeds in the frame).
+//  * Displacement bounds: particle i gets b_i = h max(skin_margin v_f, |u_i - w| + (skin_margin - 1) v_f),
+//    v_f = speed_floor * (rms speed in the frame at the start of the drift): its own flight plus
+//    room for speed-ups, with a floor so that a slow particle struck by a fast one keeps some room.
 //  * Clusters: pairs with gap(t_k) < b_i + b_j + 2 eps are edges (eps: round-off floor below);
 //    connected components of the edge graph are clusters, processed in parallel (OpenMP dynamic
 //    schedule), each with its own serial event queue in the total event order. A particle alone in
 //    its cluster with no wall needs no work at all.
-//  * Proof that clusters are independent: if every particle stays within b_i of x_i(t_k) for
-//    the whole sub-interval (checked after every event: |x_i(t_i) - x_i(t_k)| + |u_i| (t_k+1 - t_i)
-//    <= b_i, x_i(t_k) the cpack_ value the edge filter used, which covers the straight flight to
-//    t_k+1), then two particles i, j of different
+//  * Proof that clusters are independent: if every particle stays within b_i of x_i(t_k) + w (t - t_k)
+//    for the whole sub-interval (checked after every event: |x_i(t_i) - w (t_i - t_k) - x_i(t_k)| +
+//    |u_i - w| (t_k+1 - t_i) <= b_i, x_i(t_k) the cpack_ value the edge filter used, which covers
+//    the straight flight to t_k+1), then two particles i, j of different
 //    clusters are at distance >= |r_ij(t_k)| - b_i - b_j >= sigma_ij + 2 eps > sigma_ij at every t in
 //    [t_k, t_k+1]: they never touch, so the union of the clusters' isolated event sequences is an
 //    exact hard-sphere trajectory of the whole system, and since each cluster pops its events in
@@ -39,21 +45,23 @@
 //    (and any valid partition gives the same bits).
 //  * Candidate edges come from a persistent Verlet list (neighbor_list.hpp, upper rows: each pair
 //    once, in the row of its lower index; whole rows only for violators) with skin S >= 4 b_max,
-//    built at some sync time t_B from x^B. With R_i = D_i + b_i + 2 eps, D_i = |x_i(t_k) - x_i^B|,
+//    built at some sync time t_B from x^B. With R_i = D_i + b_i + 2 eps, D_i = |x_i(t_k) - f - x_i^B|
+//    (f: the frame's offset since t_B, the sum of w h over the sub-intervals since; a common shift,
+//    so it cancels in the pair differences),
 //    a pair missing from it had gap(t_B) >= S, so gap(t_k) >= S - D_i - D_j >= b_i + b_j + 4 eps
 //    whenever R_i + R_j <= S: it holds every edge between two particles with R <= S / 2. The
 //    others are "hot" (R_i > S / 2, typically the few fastest of the gas): their edges that the
-//    list lacks are found by a search of the list's cell grid around x_i(t_k) (an edge partner q
+//    list lacks are found by a search of the list's cell grid around x_i(t_k) - f (an edge partner q
 //    that is not hot has D_q + b_q + 2 eps <= S / 2, so its build position is within 2 R_max + S,
 //    the grid's reach, when b_i + 2 eps <= S / 2), hot against hot by the same grid at t_k. The
 //    list is rebuilt at a sync time only when there are more than max(hot_floor, hot_fraction N)
 //    hot particles or b_max + 2 eps > S / 2, and it is kept across drifts when the store still
 //    holds exactly (bitwise) the positions and radii the last drift returned; S grows when a list
-//    dies in the drift that built it (CollisionParams::neighbor_skin_adapt). The violators of a
-//    local restart (hot or not) get their new edges the same way, from the grid around x_p(t_k)
+//    dies in the drift that built it or the next (CollisionParams::neighbor_skin_adapt). The violators of a
+//    local restart (hot or not) get their new edges the same way, from the grid around x_p(t_k) - f
 //    and against the hot particles (their raised bounds must keep b + 2 eps <= S / 2, else a
 //    global restart); the grid's packed build positions pre-select the partners that are not
-//    hot (within R_p + b_p + 2 eps + R_q + S / 2 of x_p(t_k)). The events of a cluster consider
+//    hot (within R_p + b_p + 2 eps + R_q + S / 2 of x_p(t_k) - f). The events of a cluster consider
 //    only its edges; a pair that is no edge cannot touch (same argument, as both members keep
 //    their bounds or the cluster is redone), so events are predicted, and members found, along
 //    the edges only.
@@ -66,10 +74,18 @@
 //    the same for any team size. On one thread (par_ false) the serial O(edges) build is used
 //    instead (union-find in edge order; no atomics, no O(N) passes): the same components and
 //    labels, rows and roots in edge order, which no result depends on (clusters are independent
-//    and every event choice is a minimum in the total event order). Clusters: every component; with walls also every particle within b + 2 eps of
+//    and every event choice is a minimum in the total event order). Clusters: every component; with walls also every particle within b + h |w . n| + 2 eps of
 //    a plane (one without an event flies straight and moves at most h |u| <= b, so a particle
 //    farther away and without an edge has nothing to do). A local restart adds the violators' new
 //    edges to the graph incrementally (rows that grow move to the end of the adjacency array).
+//  * Live clusters only: an edge whose two straight flights from x(t_k) do not come within
+//    sigma + 2 eps of each other in the sub-interval, and a wall candidate whose flight does not
+//    come within 2 eps of a plane, cannot hold an event before one of its particles' flight
+//    changes. A cluster with no live edge and no live wall therefore has no event and is not
+//    processed (most clusters of a carried suspension). On one thread, a live cluster's first
+//    attempt starts with its live particles only and takes in any other member at that member's
+//    first event: a straight flyer can only meet a member whose flight has changed, which
+//    predicts that event along its own row, so the events are those of the whole cluster.
 //  * Event queue: one live prediction per particle (its earliest event among its candidates and
 //    the walls), invalidated by per-particle event counters; a popped prediction whose partner
 //    has changed is re-predicted (the classic scheme for exact event-driven hard spheres).
@@ -91,10 +107,10 @@
 //    outside the box by what a particle moved in the drift. Every consumer copes: pair
 //    differences are the minimum image with one shift of L (exact while the raw difference is
 //    below 1.5 L), the cell grid of the list builds bins a coordinate by its image in the box,
-//    D_i = |x_i(t_k) - x_i^B| is a minimum image, max_overlap runs after the final wrap, and
+//    D_i = |x_i(t_k) - f - x_i^B| is a minimum image (f kept within half a period), max_overlap runs after the final wrap, and
 //    walls exist only on the other axes. Wrap reach: one shift is exact while no particle has
 //    moved more than L_p / 4 (L_p the shortest periodic length) since it was last wrapped; the sum
-//    of the sub-intervals' largest bounds (raised ones included) bounds that motion. A sub-interval
+//    of the sub-intervals' largest bounds (raised ones included) plus |w| h bounds that motion. A sub-interval
 //    that would take it past L_p / 4 (a long drift in a small box) first synchronises and wraps
 //    everybody at its t_k (the old behaviour; EngineProfile::wrap_syncs counts it; a violator's
 //    raised bound that would pass it makes a global restart that does so). Only then do the
@@ -180,10 +196,10 @@ struct CollisionParams {
   /// collisions, so a larger skin saves list builds for little filter work (bench_collision_engine_profile,
   /// phi 0.05, one thread: skin 0.8 / 1.2 / 1.6 / 2.4 d gave 66 / 55 / 52 / 57 ms per drift). 0: off.
   double neighbor_skin_phi = 0.3;
-  /// Adaptive Verlet skin: a list that dies within the drift it was built in (fast particles cross
-  /// half the skin in one step) makes the next skin 1.25 times larger, up to this factor; a list
-  /// that outlives two drifts makes it 1.25 times smaller, down to 1. Results do not depend on it
-  /// (a plan parameter). 1: off.
+  /// Adaptive Verlet skin: a list that dies within the drift it was built in or the next (fast
+  /// particles cross half the skin in one or two steps) makes the next skin 1.25 times larger, up
+  /// to this factor; a list that outlives two drifts makes it 1.25 times smaller, down to 1.
+  /// Results do not depend on it (a plan parameter). 1: off.
   double neighbor_skin_adapt = 2.0;
   /// Below this volume fraction (of the box) the sub-intervals are longer: skin_fraction f becomes
   /// c (1 + f) - 1 with c = (phi_ref / phi)^(1/3), at most 2, so that the spheres grown by their
@@ -428,6 +444,7 @@ class CollisionEngine {
   struct PrepArgs {
     double tk, h, lo, add, half_skin, eps2;
     double wrap_left;  // wrap reach left before the fallback must synchronise (drift())
+    Vec3d w, f;        // the drift's frame velocity w_ and the frame offset f_ at t_k
     bool advance, have;
   };
   // hot_ from the first nt threads' Scratch::hot lists (in thread order: ascending), and whether
@@ -517,6 +534,11 @@ class CollisionEngine {
   std::vector<std::uint32_t> live_, lbeg_, lend_;
   bool live_members_ = false;
   double h_ = 0.0;                      // length of the sub-interval being linked
+  // Moving frame (header, "Displacement bounds"): the drift's frame velocity w_ (the particles'
+  // mean velocity along the periodic axes, zero along the others) and the frame's offset f_ since
+  // the last list build (x_build_ and the list's cell grid are positions at the build; a position
+  // at t_k is compared with them as x_i(t_k) - f_).
+  Vec3d w_{}, f_{};
   std::vector<Packed> cpack_;           // x(t_k), R + b per particle (link_edges)
   std::vector<std::uint32_t> parent_;
   int team_ = 1;                        // threads of link_edges' region (blocks of its scratch)
