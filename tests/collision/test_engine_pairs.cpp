@@ -1,7 +1,7 @@
 // CollisionEngine's two-member path (collision_engine.cpp, process_cluster): a cluster of exactly
 // two particles in a domain without walls queues its one pair event directly, without the member
 // search and predict_all. The scene makes every cluster such a pair: 256 isolated pairs on a
-// coarse lattice (8 d apart), in each a sphere at rest struck by one at 1 m/s with a small offset
+// coarse lattice (8 d apart), in each a sphere at rest struck by one at 1 m/s (along +x or -x) with a small offset
 // (friction spins them up), the gaps spread so that the impacts fall all over the sub-intervals.
 // With skin_margin 1 the struck sphere's bound (h v_f, v_f = rms speed = 0.71 m/s) breaks when
 // it is struck in the first quarter of a sub-interval (it leaves at 0.95 m/s): those pairs are
@@ -42,8 +42,12 @@ test::Scene pair_scene(AxisKind x_axis) {
         // first drift), offsets up to 0.1 d across the line of flight.
         const double gap = kD * (0.02 + 0.95 * ((k * 37) % 256) / 256.0);
         const double off = kD * 0.1 * (((k * 11) % 9) - 4) / 4.0;
+        // Strikers alternate between +x and -x: the mean velocity, the engine's frame along the
+        // periodic axes, is then exactly zero, as with the walls on x (the bounds, and with them
+        // which ones break, are the same in both scenes).
+        const double dir = (k % 2 == 0) ? 1.0 : -1.0;
         sc.store.push_back(id++, c, Vec3d{}, kD, Vec3d{});
-        sc.store.push_back(id++, c + Vec3d{-(kD + gap), off, 0.5 * off}, Vec3d{1.0, 0.0, 0.0}, kD, Vec3d{});
+        sc.store.push_back(id++, c + Vec3d{-dir * (kD + gap), off, 0.5 * off}, Vec3d{dir, 0.0, 0.0}, kD, Vec3d{});
       }
   return sc;
 }
