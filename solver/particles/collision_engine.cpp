@@ -1090,23 +1090,13 @@ void CollisionEngine::link_edges_serial() {
       const double ci = cp[i].c + eps2;
       for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
         const std::uint32_t q = nb[e];
-        if (edge_to(xi, ci, cp[q]) && !resting(i, q)) {
-          sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
-          if (live_pair(i, q, eps2)) {
-            std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
-            std::atomic_ref<std::uint32_t>(lmark[q]).store(ls, std::memory_order_relaxed);
-          }
-        }
+        if (edge_to(xi, ci, cp[q]) && !resting(i, q)) sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
       }
       if (nw && within_wall_reach(i, xi, eps2)) {
         sc.wallc.push_back(i);
         if (live_wall(i, xi, eps2)) std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
       }
     }
-  }
-  for (const std::uint64_t pr : hot_edges_) {
-    const std::uint32_t i = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
-    if (live_pair(i, q, eps2)) lmark[i] = lmark[q] = ls;
   }
   epairs_.clear();
   wallc_.clear();
@@ -1116,6 +1106,19 @@ void CollisionEngine::link_edges_serial() {
   }
   epairs_.insert(epairs_.end(), hot_edges_.begin(), hot_edges_.end());
   prof_.edges += epairs_.size();
+  // The live edges, in a pass of their own: the partners' states are scattered, so they are asked
+  // for a few edges ahead (in the filter loop each waited on its miss).
+  constexpr std::size_t ahead = 8;
+  const std::size_t ne = epairs_.size();
+  for (std::size_t k = 0; k < ne; ++k) {
+    if (k + ahead < ne) {
+      const std::uint32_t qa = static_cast<std::uint32_t>(epairs_[k + ahead]);
+      __builtin_prefetch(&body_[qa]);
+      __builtin_prefetch(&cpack_[qa]);
+    }
+    const std::uint32_t i = static_cast<std::uint32_t>(epairs_[k] >> 32), q = static_cast<std::uint32_t>(epairs_[k]);
+    if (live_pair(i, q, eps2)) lmark[i] = lmark[q] = ls;
+  }
 }
 
 std::size_t CollisionEngine::label_clusters_serial() {
