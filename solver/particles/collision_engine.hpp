@@ -188,7 +188,7 @@ struct CollisionParams {
   /// rather than 1.4: within the noise as fast, and with 1.4 the chaotic settling run of
   /// test_polydisperse happened to end with one light sphere above that test's energy bound.
   double skin_margin = 1.35;
-  double speed_floor = 1.0;            ///< v_f / rms speed: the least speed a bound allows for
+  double speed_floor = 1.0;            ///< v_f / rms speed in the moving frame: the least speed a bound allows for
   double max_bound_fraction = 0.5;     ///< the fastest particle's bound / d_min (also sets K)
   double neighbor_skin = 0.8;          ///< Verlet-list skin S / d_max (at least 4 b_max); 0.8 measured best at phi 0.3
   /// Below this volume fraction (of the box) the skin is neighbor_skin (phi_ref / phi)^(1/3), at
@@ -387,7 +387,7 @@ class CollisionEngine {
   /// Whether the edge (i, q) can hold an event in this sub-interval (length h_): the straight
   /// flights from x(t_k) (cpack_) come within sigma + 2 eps of each other in [0, h_]. An edge that
   /// cannot is still an edge (a collision of i or q with a third particle changes its flight),
-  /// but a cluster without any live edge or live wall has no event at all (clusters_live).
+  /// but a cluster without any live edge or live wall has no event at all (label_clusters*).
   [[nodiscard]] bool live_pair(std::uint32_t i, std::uint32_t q, double eps2) const noexcept {
     const Vec3d r = mi_(cpack_[q].x, cpack_[i].x);
     const Vec3d v = body_[q].u - body_[i].u;
