@@ -135,6 +135,10 @@ void CollisionEngine::load(const ParticleStore& s, double t) {
   counted_.resize(n_, 0u);
   csize_.resize(n_);
   awake_.resize(n_, 0u);
+  lmark_.resize(n_, 0u);
+  clive_.resize(n_, 0u);
+  lbeg_.resize(n_);
+  lend_.resize(n_);
   if (t_last_.size() != n_) t_last_.assign(n_, -kInf);
   if (logs_) {
     if (pp_count_.size() != n_) pp_count_.assign(n_, 0u);
@@ -278,6 +282,46 @@ void CollisionEngine::predict_all(Scratch& sc, double t1) {
     }
 }
 
+void CollisionEngine::predict_live(Scratch& sc, double t1) {
+  // predict_all for the live members (visit_ == vstamp_) of a component: an edge between two of
+  // them is computed once (from its lower end) and offered to both, an edge to a straight flyer
+  // from the member's row and offered to the member only.
+  const std::vector<std::uint32_t>& mem = sc.members;
+  std::vector<Event>& best = sc.best;
+  best.resize(mem.size());
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    slot_[p] = static_cast<std::uint32_t>(k);
+    best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
+  }
+  const std::uint32_t* nb = adj_.data();
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    const std::uint32_t lp = last_[p];
+    for (std::uint32_t e = abeg_[p], end = aend_[p]; e < end; ++e) {
+      const std::uint32_t q = nb[e];
+      const bool both = visit_[q] == vstamp_;
+      if (both && q < p) continue;  // met from q's row
+      if (lp == q && last_[q] == p) continue;  // just collided with each other: receding
+      const std::uint32_t lo = std::min(p, q), hi = std::max(p, q);
+      const double tt = pair_time(lo, hi);
+      if (!(tt <= t1)) continue;
+      if (before(tt, lo, hi, best[k])) best[k] = Event{tt, lo, hi, p, q, count_[p], count_[q]};
+      if (both) {
+        Event& bq = best[slot_[q]];
+        if (before(tt, lo, hi, bq)) bq = Event{tt, lo, hi, q, p, count_[q], count_[p]};
+      }
+    }
+    predict_walls(p, best[k], t1);
+  }
+  for (const Event& b : best)
+    if (b.lo != kNone) {
+      prefetch_collision(b.owner);
+      sc.heap.push_back(b);
+      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+    }
+}
+
 void CollisionEngine::restore(std::uint32_t p) {
   body_[p] = saved_body_[p];
   if (rot_) spin_[p].w = saved_w_[p];
@@ -309,15 +353,31 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
                              !within_wall_reach(q, cpack_[q].x, 2.0 * eps_))))
       pair = q;
   }
-  mem.push_back(r);
-  if (pair != kNone) {
-    mem.push_back(pair);
-    if (touched_[r] == stamp_) restore(r);
-    if (touched_[pair] == stamp_) restore(pair);
+  // In a sub-interval's first round (nothing moved yet) a larger component starts with its live
+  // particles only (the ends of its live edges, those with a live wall): every other member flies
+  // straight and meets no wall and no other straight flyer, so it can only take part in an event
+  // with a member whose flight has changed, which predicts that event along its row; it joins the
+  // members at its first event (activate). The events are those of the whole component.
+  const bool live = live_members_ && pair == kNone && emark_[r] == estamp_;
+  if (live) {
+    for (std::uint32_t k = lbeg_[r], e = lend_[r]; k < e; ++k) {
+      const std::uint32_t p = live_[k];
+      visit_[p] = vstamp_;
+      mem.push_back(p);
+      prefetch_member(p);
+      __builtin_prefetch(&slot_[p], 1);
+    }
   } else {
+    mem.push_back(r);
     visit_[r] = vstamp_;
   }
-  for (std::size_t k = 0; k < mem.size() && pair == kNone; ++k) {
+  if (pair != kNone) {
+    mem.push_back(pair);
+    visit_[pair] = vstamp_;
+    if (touched_[r] == stamp_) restore(r);
+    if (touched_[pair] == stamp_) restore(pair);
+  }
+  for (std::size_t k = 0; k < mem.size() && pair == kNone && !live; ++k) {
     const std::uint32_t p = mem[k];
     if (touched_[p] == stamp_) restore(p);
     if (emark_[p] != estamp_) continue;  // no edge
@@ -337,7 +397,11 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   }
   // The state from before the sub-interval (x_i, u_i at the particle's own t_i <= t_k) is saved on
   // a particle's first event (most members of most clusters have none).
-  auto touch = [this](std::uint32_t p) {
+  auto touch = [this, &mem](std::uint32_t p) {
+    if (visit_[p] != vstamp_) {  // activate: a straight flyer's first event (live members only)
+      visit_[p] = vstamp_;
+      mem.push_back(p);
+    }
     if (touched_[p] == stamp_) return;
     touched_[p] = stamp_;
     saved_body_[p] = body_[p];
@@ -354,7 +418,9 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
 
   std::vector<Event>& heap = sc.heap;
   heap.clear();
-  if (pair == kNone) {
+  if (live) {
+    predict_live(sc, t1);
+  } else if (pair == kNone) {
     predict_all(sc, t1);
   } else {
     const std::uint32_t i = std::min(r, pair), j = std::max(r, pair);
@@ -376,9 +442,10 @@ void CollisionEngine::process_cluster(std::uint32_t r, Scratch& sc, double t0, d
   bool broken = false;
   auto within = [&](std::uint32_t q) {
     const Body& b = body_[q];
-    const double need = norm(b.x - cpack_[q].x) + norm(b.u) * (t1 - b.t);
+    const Vec3d ub = b.u - w_;  // in the moving frame
+    const double need = norm(b.x - w_ * (b.t - t0) - cpack_[q].x) + norm(ub) * (t1 - b.t);
     if (need <= bound_[q]) return true;
-    sc.violations.push_back(Violation{q, need + norm(b.u) * (b.t - t0)});
+    sc.violations.push_back(Violation{q, need + norm(ub) * (b.t - t0)});
     broken = true;
     return false;
   };
@@ -625,11 +692,12 @@ void CollisionEngine::process_all(const std::vector<std::uint32_t>& roots, doubl
 
 void CollisionEngine::rebuild_list(double bmax) {
   // Adaptive factor (CollisionParams::neighbor_skin_adapt) from the age of the list it replaces, in
-  // drifts: 0, it died in the drift that built it; 2 or more, it lasted long.
+  // drifts: 0 or 1, it died in the drift that built it or the next (a list rebuilt every drift
+  // costs more than the longer rows of a larger skin); 2 or more, it lasted long.
   if (list_ok_) {
     const std::uint32_t age = dstamp_ - list_dstamp_;
-    if (age == 0) skin_adapt_ = std::min(params_.neighbor_skin_adapt, 1.25 * skin_adapt_);
-    else if (age >= 2) skin_adapt_ = std::max(1.0, skin_adapt_ / 1.25);
+    if (age <= 1) skin_adapt_ = std::min(params_.neighbor_skin_adapt, 1.25 * skin_adapt_);
+    else skin_adapt_ = std::max(1.0, skin_adapt_ / 1.25);
   }
   list_dstamp_ = dstamp_;
   // Skin: the configured one, but at least 4 b_max so that the list lasts more than one sub-interval.
@@ -637,6 +705,7 @@ void CollisionEngine::rebuild_list(double bmax) {
       std::max(params_.neighbor_skin * skin_scale_ * skin_adapt_ * 2.0 * r_max_, 4.0 * (bmax + 2.0 * eps_));
   // Built from x_i(t_k) (cpack_, filled by prepare; unwrapped: the cell grid bins a coordinate
   // outside the box by its image, and the pair test is the minimum image).
+  f_ = Vec3d{};  // the build positions are the frame's origin
   nl_.build(dom_, n_, skin, [this](std::size_t i) { return cpack_[i].x; },
             [this](std::size_t i) { return body_[i].r; }, par_, NeighborList::Rows::upper);
   x_build_.resize(n_);
@@ -672,11 +741,11 @@ void CollisionEngine::find_hot_edges() {
   // that cell (cell << 32 | index) and each cell's range is found by binary search.
   hot_cells_.clear();
   for (const std::uint32_t p : hot_)
-    hot_cells_.push_back(static_cast<std::uint64_t>(cl.cell_of_point(cp[p].x)) << 32 | p);
+    hot_cells_.push_back(static_cast<std::uint64_t>(cl.cell_of_point(cp[p].x - f_)) << 32 | p);
   std::sort(hot_cells_.begin(), hot_cells_.end());
   for (const std::uint64_t hc : hot_cells_) {
     const std::uint32_t p = static_cast<std::uint32_t>(hc);
-    cl.for_each_near(cp[p].x, [&](std::uint32_t q, const CellList::Packed&) {
+    cl.for_each_near(cp[p].x - f_, [&](std::uint32_t q, const CellList::Packed&) {
       if (hmark_[q] != hstamp_) edge(p, q);
     });
     cl.for_each_stencil_cell(static_cast<std::uint32_t>(hc >> 32), [&](std::uint32_t c) {
@@ -761,23 +830,24 @@ inline double CollisionEngine::prepare_one(std::size_t i, const PrepArgs& a, std
   } else {
     xk = b.x + b.u * (a.tk - b.t);
   }
-  const double bi = a.h * std::max(a.lo, norm(b.u) + a.add);
+  const double bi = a.h * std::max(a.lo, norm(b.u - a.w) + a.add);
   bound_[i] = bi;
   parent_[i] = static_cast<std::uint32_t>(i);  // the edge graph's reset (link_edges)
   deg_[i] = 0;
   csize_[i] = 0;
   cpack_[i] = Packed{xk, b.r + bi};
-  if (a.have && norm(mi_(xk, x_build_[i])) + bi + a.eps2 > a.half_skin) hot.push_back(static_cast<std::uint32_t>(i));
+  if (a.have && norm(mi_(xk - a.f, x_build_[i])) + bi + a.eps2 > a.half_skin) hot.push_back(static_cast<std::uint32_t>(i));
   return bi;
 }
 
 // Whether particle i (at xi) can reach one of the planes within its displacement bound plus the
 // contact tolerance eps2 over the sub-interval (then it is a singleton cluster for the wall events).
 bool CollisionEngine::within_wall_reach(std::uint32_t i, const Vec3d& xi, double eps2) const noexcept {
+  // The bound holds in the moving frame: towards a plane the particle moves at most b + h |w . n|.
   const double reach = bound_[i] + eps2;
   const double ri = body_[i].r;
   for (const WallPlane& pl : planes_)
-    if (dot(pl.normal, xi) - pl.offset - ri < reach) return true;
+    if (dot(pl.normal, xi) - pl.offset - ri < reach + h_ * std::abs(dot(pl.normal, w_))) return true;
   return false;
 }
 
@@ -816,6 +886,11 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
   const std::size_t nn = n_;
   int nteam = 1;
   bool linked = true;
+  // Live marks (live_pair, live_wall; atomic stores of one value: another block may mark a
+  // partner), then the live components (clive_ at the root), which alone label_clusters lists.
+  const std::uint32_t ls = ++lstamp_;
+  std::uint32_t* lmark = lmark_.data();
+  std::uint32_t* clive = clive_.data();
 #pragma omp parallel if (par_)
   {
     const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -863,13 +938,24 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
             ++deg[i];
             if (q < i1) ++deg[q];
             else sc.cross.push_back(pr);
+            if (live_pair(i, q, eps2)) {
+              std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+              std::atomic_ref<std::uint32_t>(lmark[q]).store(ls, std::memory_order_relaxed);
+            }
           }
         }
-        if (nw && within_wall_reach(i, xi, eps2)) sc.wallc.push_back(i);
+        if (nw && within_wall_reach(i, xi, eps2) && live_wall(i, xi, eps2)) {
+          sc.wallc.push_back(i);
+          std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+        }
       }
       for (const std::uint64_t pr : hot_edges_) {  // the hot edges whose lower end is in this block
         const std::uint32_t i = static_cast<std::uint32_t>(pr >> 32), q = static_cast<std::uint32_t>(pr);
         if (i < i0 || i >= i1) continue;
+        if (live_pair(i, q, eps2)) {
+          std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+          std::atomic_ref<std::uint32_t>(lmark[q]).store(ls, std::memory_order_relaxed);
+        }
         sc.edges.push_back(pr);
         uf_unite(parent, i, q);
         ++deg[i];
@@ -894,14 +980,13 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
         emark_[i] = stamp;
         const std::uint32_t root = uf_find(parent, i);
         std::atomic_ref<std::uint32_t>(parent[i]).store(root, std::memory_order_relaxed);
+        if (std::atomic_ref<std::uint32_t>(lmark[i]).load(std::memory_order_relaxed) == ls)
+          std::atomic_ref<std::uint32_t>(clive[root]).store(ls, std::memory_order_relaxed);
         if (root >= i0) ++csize[root];
         else sc.rroots.push_back(root);
         abeg[i] = aend[i] = run;
         run += deg[i];
-        if (root == i) {
-          sc.roots.push_back(i);
-          rmark_[i] = stamp;
-        }
+        if (root == i) sc.roots.push_back(i);
       }
       sc.deg_sum = run;
 #pragma omp barrier
@@ -949,11 +1034,16 @@ bool CollisionEngine::link_edges(const PrepArgs* pa) {
 std::size_t CollisionEngine::label_clusters() {
   // The clusters to process: every component of link_edges' graph (its root: ascending index,
   // block after block), then every wall candidate without an edge; and the largest component.
+  // Live components only (link_edges marked them); the wall candidates were kept only if live.
   roots_.clear();
   std::uint32_t largest = 0;
   for (int t = 0; t < team_; ++t) {
     const Scratch& sc = scratch_[static_cast<std::size_t>(t)];
-    roots_.insert(roots_.end(), sc.roots.begin(), sc.roots.end());
+    for (const std::uint32_t r : sc.roots)
+      if (clive_[r] == lstamp_) {
+        roots_.push_back(r);
+        rmark_[r] = estamp_;
+      }
     largest = std::max(largest, sc.largest_c);
   }
   for (int t = 0; t < team_; ++t)
@@ -986,6 +1076,10 @@ void CollisionEngine::link_edges_serial() {
     sc.edges.clear();
     sc.wallc.clear();
   }
+  // Live marks (live_pair, live_wall): written only for the row's own particle i and, through an
+  // atomic store of the same value, for its partner q (another thread's row may mark q too).
+  const std::uint32_t ls = ++lstamp_;
+  std::uint32_t* lmark = lmark_.data();
 #pragma omp parallel if (par_)
   {
     Scratch& sc = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
@@ -996,10 +1090,12 @@ void CollisionEngine::link_edges_serial() {
       const double ci = cp[i].c + eps2;
       for (std::uint32_t e = nl_.half_begin(i), end = nl_.end(i); e < end; ++e) {
         const std::uint32_t q = nb[e];
-        if (edge_to(xi, ci, cp[q]) && !resting(i, q))
-          sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
+        if (edge_to(xi, ci, cp[q]) && !resting(i, q)) sc.edges.push_back(static_cast<std::uint64_t>(i) << 32 | q);
       }
-      if (nw && within_wall_reach(i, xi, eps2)) sc.wallc.push_back(i);
+      if (nw && within_wall_reach(i, xi, eps2)) {
+        sc.wallc.push_back(i);
+        if (live_wall(i, xi, eps2)) std::atomic_ref<std::uint32_t>(lmark[i]).store(ls, std::memory_order_relaxed);
+      }
     }
   }
   epairs_.clear();
@@ -1019,6 +1115,19 @@ void CollisionEngine::link_edges_serial() {
   }
   epairs_.insert(epairs_.end(), hot_edges_.begin(), hot_edges_.end());
   prof_.edges += epairs_.size();
+  // The live edges, in a pass of their own: the partners' states are scattered, so they are asked
+  // for a few edges ahead (in the filter loop each waited on its miss).
+  constexpr std::size_t ahead = 8;
+  const std::size_t ne = epairs_.size();
+  for (std::size_t k = 0; k < ne; ++k) {
+    if (k + ahead < ne) {
+      const std::uint32_t qa = static_cast<std::uint32_t>(epairs_[k + ahead]);
+      __builtin_prefetch(&body_[qa]);
+      __builtin_prefetch(&cpack_[qa]);
+    }
+    const std::uint32_t i = static_cast<std::uint32_t>(epairs_[k] >> 32), q = static_cast<std::uint32_t>(epairs_[k]);
+    if (live_pair(i, q, eps2)) lmark[i] = lmark[q] = ls;
+  }
 }
 
 std::size_t CollisionEngine::label_clusters_serial() {
@@ -1073,14 +1182,35 @@ std::size_t CollisionEngine::label_clusters_serial() {
     parent[p] = root;
     ++csize_[root];
   }
+  // Only live components are processed: one without a live edge or a live wall has no event
+  // (its members fly straight), so processing it would change nothing. A component that a local
+  // restart merges into a live one is processed then, as a part of it.
+  // Each live component's live particles, grouped by root (counting sort, in involved_ order).
+  for (const std::uint32_t p : involved_)
+    if (lmark_[p] == lstamp_) {
+      const std::uint32_t r = parent[p];
+      if (clive_[r] != lstamp_) {
+        clive_[r] = lstamp_;
+        lend_[r] = 0;
+      }
+      ++lend_[r];
+    }
+  std::uint32_t lrun = 0;
   for (const std::uint32_t p : involved_)
     if (parent[p] == p) {
+      largest = std::max(largest, csize_[p]);
+      if (clive_[p] != lstamp_) continue;
       roots_.push_back(p);
       rmark_[p] = estamp_;
-      largest = std::max(largest, csize_[p]);
+      lbeg_[p] = lrun;
+      lrun += lend_[p];
+      lend_[p] = lbeg_[p];
     }
+  live_.resize(lrun);
+  for (const std::uint32_t p : involved_)
+    if (lmark_[p] == lstamp_) live_[lend_[parent[p]]++] = p;
   for (const std::uint32_t p : wallc_)
-    if (emark_[p] != estamp_) {
+    if (emark_[p] != estamp_ && lmark_[p] == lstamp_) {
       roots_.push_back(p);
       rmark_[p] = estamp_;
     }
@@ -1199,27 +1329,43 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(n_);
   const std::ptrdiff_t nblocks = static_cast<std::ptrdiff_t>((n_ + kSumBlock - 1) / kSumBlock);
   std::vector<double>& block_sum = scratch_block_;
-  block_sum.assign(2 * static_cast<std::size_t>(nblocks), 0.0);  // sum |u|^2, sum r^3 per block
-  double vmax = 0.0, rmax = 0.0, dmin = kInf;
-#pragma omp parallel for schedule(static) reduction(max : vmax, rmax) reduction(min : dmin) if (par_)
+  // The frame velocity w_ (the mean velocity along the periodic axes) first, then the speeds in
+  // that frame.
+  block_sum.assign(4 * static_cast<std::size_t>(nblocks), 0.0);  // sum u, then sum |u - w|^2, sum r^3 per block
+  double rmax = 0.0, dmin = kInf;
+#pragma omp parallel for schedule(static) reduction(max : rmax) reduction(min : dmin) if (par_)
+  for (std::ptrdiff_t bk = 0; bk < nblocks; ++bk) {
+    Vec3d su{};
+    const std::size_t i1 = std::min(n_, static_cast<std::size_t>(bk + 1) * kSumBlock);
+    for (std::size_t i = static_cast<std::size_t>(bk) * kSumBlock; i < i1; ++i) {
+      su += body_[i].u;
+      rmax = std::max(rmax, body_[i].r);
+      dmin = std::min(dmin, 2.0 * body_[i].r);
+    }
+    for (int a = 0; a < 3; ++a) block_sum[4 * static_cast<std::size_t>(bk) + static_cast<std::size_t>(a)] = su[a];
+  }
+  w_ = Vec3d{};
+  for (std::size_t bk = 0; bk < static_cast<std::size_t>(nblocks); ++bk)
+    for (int a = 0; a < 3; ++a) w_[a] += block_sum[4 * bk + static_cast<std::size_t>(a)];
+  for (int a = 0; a < 3; ++a) w_[a] = dom_.periodic(a) ? w_[a] / static_cast<double>(n_) : 0.0;
+  double vmax = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : vmax) if (par_)
   for (std::ptrdiff_t bk = 0; bk < nblocks; ++bk) {
     double s = 0.0, s3 = 0.0;
     const std::size_t i1 = std::min(n_, static_cast<std::size_t>(bk + 1) * kSumBlock);
     for (std::size_t i = static_cast<std::size_t>(bk) * kSumBlock; i < i1; ++i) {
-      const double u2 = norm2(body_[i].u);
+      const double u2 = norm2(body_[i].u - w_);
       s += u2;
       s3 += body_[i].r * body_[i].r * body_[i].r;
       vmax = std::max(vmax, std::sqrt(u2));
-      rmax = std::max(rmax, body_[i].r);
-      dmin = std::min(dmin, 2.0 * body_[i].r);
     }
-    block_sum[2 * static_cast<std::size_t>(bk)] = s;
-    block_sum[2 * static_cast<std::size_t>(bk) + 1] = s3;
+    block_sum[4 * static_cast<std::size_t>(bk) + 1] = s;
+    block_sum[4 * static_cast<std::size_t>(bk) + 2] = s3;
   }
   double sum_u2 = 0.0, sum_r3 = 0.0;
   for (std::size_t bk = 0; bk < static_cast<std::size_t>(nblocks); ++bk) {
-    sum_u2 += block_sum[2 * bk];
-    sum_r3 += block_sum[2 * bk + 1];
+    sum_u2 += block_sum[4 * bk + 1];
+    sum_r3 += block_sum[4 * bk + 2];
   }
   // Verlet skin scale for dilute systems (CollisionParams::neighbor_skin_phi): the volume
   // fraction of the box, from fixed-block sums (thread-count independent, like K).
@@ -1289,8 +1435,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
   // Positions x_i(t_k) are computed on the fly (cpack_); advance (the wrap-reach fallback only):
   // synchronise everybody at t_k = sync_[k] and wrap periodic axes, in the same pass.
   auto prep_args = [&](std::size_t k, bool advance) {
-    return PrepArgs{sync_[k], sync_[k + 1] - sync_[k], margin * vf, (margin - 1.0) * vf, 0.5 * nl_.skin(), eps2,
-                    wrap_reach - moved, advance, list_ok_ && x_build_.size() == n_};
+    const double h = sync_[k + 1] - sync_[k];
+    return PrepArgs{sync_[k], h, margin * vf, (margin - 1.0) * vf, 0.5 * nl_.skin(), eps2,
+                    wrap_reach - moved - norm(w_) * h, w_, f_, advance, list_ok_ && x_build_.size() == n_};
   };
   auto prepare = [&](std::size_t k, bool advance) {
     const PrepArgs pa = prep_args(k, advance);
@@ -1340,6 +1487,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
       for (Scratch& sc : scratch_) sc.done = StatSum{};
       undone_ = StatSum{};
       bool linked = false;
+      h_ = t1 - t0;
       if (fused_sync) {  // the prepare at t_k, the list check and the hot edges, then the graph
         fused_sync = false;
         const PrepArgs pa = prep_args(k, false);
@@ -1381,7 +1529,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
         continue;
       }
       ++vstamp_;
+      live_members_ = !par_;  // the live lists exist for the serial graph (label_clusters_serial)
       process_all(roots_, t0, t1);
+      live_members_ = false;
       prof_.processed_clusters += roots_.size();
       prof_.events += clock.lap();
 
@@ -1404,8 +1554,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
             bound_[p] = std::max(2.0 * bound_[p], margin * v.need);
             cpack_[p].c = body_[p].r + bound_[p];  // the new-edge search below reads it
             bmax_k = std::max(bmax_k, bound_[p]);
-            if (moved > 0.0 && bound_[p] > wrap_reach - moved) global = wrap_now = true;  // wrap-reach fallback
-            const double rp = norm(mi_(cpack_[p].x, x_build_[p])) + bound_[p] + eps2;
+            if (moved > 0.0 && bound_[p] > wrap_reach - moved - norm(w_) * (t1 - t0))
+              global = wrap_now = true;  // wrap-reach fallback
+            const double rp = norm(mi_(cpack_[p].x - f_, x_build_[p])) + bound_[p] + eps2;
             if (rp > half_skin) {
               if (bound_[p] + eps2 > half_skin) global = true;
               mark_hot(p);
@@ -1428,6 +1579,7 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
           for (const Violation& v : sc.violations) {
             const std::uint32_t p = v.p;
             const Vec3d xp = cpk[p].x;
+            const Vec3d xf = xp - f_;  // x_p(t_k) in the frame of the build positions
             const double cp = cpk[p].c + eps2;
             const double pre = cp + half_skin;
             auto test = [&](std::uint32_t q) {
@@ -1437,9 +1589,9 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                 for (std::uint32_t f = abeg_[p]; f < aend_[p] && !known; ++f) known = adj_[f] == q;
               if (!known) epairs_.push_back(static_cast<std::uint64_t>(std::min(p, q)) << 32 | std::max(p, q));
             };
-            nl_.cells().for_each_near(xp, [&](std::uint32_t q, const CellList::Packed& pq) {
+            nl_.cells().for_each_near(xf, [&](std::uint32_t q, const CellList::Packed& pq) {
               const double c = pre + pq.r;
-              if (norm2(mi_(pq.x, xp)) < c * c && q != p && hmark_[q] != hstamp_) test(q);
+              if (norm2(mi_(pq.x, xf)) < c * c && q != p && hmark_[q] != hstamp_) test(q);
             });
             for (const std::uint32_t q : hot_)
               if (q != p) test(q);
@@ -1557,14 +1709,23 @@ DriftStats CollisionEngine::drift(ParticleStore& store, double t, double dt) {
                                " events in one drift (inelastic collapse? switch the TC model on with "
                                "particles.collisions.tc > 0, or raise particles.collisions.max_events_per_step)");
     ++st.rounds;
-    moved += bmax_k;
+    moved += bmax_k + norm(w_) * (t1 - t0);  // the bounds hold in the moving frame
+    f_ += w_ * (t1 - t0);
+    // Kept within half a period: x(t_k) - f_ - x_build_ is then within the one shift of L that
+    // the minimum image makes (another image would only overstate D and make particles hot).
+    for (int a = 0; a < 3; ++a)
+      if (dom_.periodic(a)) {
+        const double len = dom_.length(a);
+        if (f_[a] > 0.5 * len) f_[a] -= len;
+        else if (f_[a] < -0.5 * len) f_[a] += len;
+      }
     // The bounds, x(t_k+1) and the list check for k + 1 (nobody is advanced, unless the wrap-reach
     // fallback must synchronise everybody at t_k+1).
     if (k + 2 < sync_.size()) {
       if (par_) fused_sync = true;
       else {
         prep = prepare(k + 1, false);
-        if (prep.second > wrap_reach - moved) prep = wrap_sync(k + 1);  // the fused path's test, same rounding
+        if (prep.second > prep_args(k + 1, false).wrap_left) prep = wrap_sync(k + 1);  // the fused path's test
       }
     } else {  // the drift's end: everybody advanced to t + dt and wrapped, fused with the copy back
               // to the store and the list-reuse record
