@@ -1102,12 +1102,12 @@ void CollisionEngine::link_edges_serial() {
   wallc_.clear();
   // Grown geometrically: an insert into a cleared vector reserves exactly what it needs, and would
   // reallocate at every new largest count.
-  std::size_t ne = hot_edges_.size(), nw_c = 0;
+  std::size_t ne_all = hot_edges_.size(), nw_c = 0;
   for (const Scratch& sc : scratch_) {
-    ne += sc.edges.size();
+    ne_all += sc.edges.size();
     nw_c += sc.wallc.size();
   }
-  if (ne > epairs_.capacity()) epairs_.reserve(std::max(ne, 2 * epairs_.capacity()));
+  if (ne_all > epairs_.capacity()) epairs_.reserve(std::max(ne_all, 2 * epairs_.capacity()));
   if (nw_c > wallc_.capacity()) wallc_.reserve(std::max(nw_c, 2 * wallc_.capacity()));
   for (std::size_t t = 0; t < scratch_.size(); ++t) {
     epairs_.insert(epairs_.end(), scratch_[t].edges.begin(), scratch_[t].edges.end());
