@@ -69,7 +69,7 @@ const char* name_of(fluid::InletProfile p) {
 std::string describe_linear_solver(const fluid::LinearSolverParams& p, fluid::GridShape shape, int solves = 2) {
   const fluid::Method m = fluid::resolve_method(p.method, shape, solves);
   const char* chosen = p.method == fluid::Method::automatic ? " (auto)" : "";
-  if (m == fluid::Method::ldlt) return fmt::format("sparse direct LDL^T, AMD ordering{}", chosen);
+  if (m == fluid::Method::ldlt) return fmt::format("sparse direct LDL^T (CHOLMOD){}", chosen);
   const char* method = m == fluid::Method::cg ? "CG" : "BiCGSTAB";
   std::string pre = p.precond == fluid::Preconditioner::jacobi ? "Jacobi"
                     : p.precond == fluid::Preconditioner::ilu
