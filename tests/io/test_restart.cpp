@@ -22,6 +22,7 @@
 #include "solver/io/checkpoint.hpp"
 #include "tests/support/hdf5_compare.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/restart_cases.hpp"
 
 namespace fs = std::filesystem;
 
@@ -84,56 +85,8 @@ void require_same_outputs(const fs::path& a, const fs::path& b) {
   CHECK(h5 >= 3);
 }
 
-// Particles in a solved fluid, four-way: collisions with TC clocks, buoyancy with the implicit
-// pressure drag, BDF2, two particle substeps, a time average, trajectories and collision records.
-const char* coupled_case = R"(format = 1
-name = "restart_coupled"
-[run]
-t_end = 0.012
-dt = 1.0e-3
-output_interval = 0.004
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.004, 0.008, 0.004]
-[domain.wall]
-e = 0.5
-mu = 0.4
-[gravity]
-acceleration = [0.0, -9.81, 0.0]
-[fluid]
-density = 1000.0
-viscosity = 1.0e-3
-[fluid.grid.x]
-n = 3
-[fluid.grid.y]
-n = 6
-[fluid.grid.z]
-n = 3
-[fluid.solver]
-max_outer = 40
-time_scheme = "bdf2"
-[fluid.average]
-start = 0.003
-[particles]
-density = 2650.0
-drag = "di_felice"
-buoyancy = true
-[particles.collisions]
-e = 0.5
-mu = 0.4
-tc = 2.0e-3
-[coupling]
-mode = "four_way"
-substeps = 2
-[[particles.init]]
-kind = "random"
-count = 60
-diameter = 8.0e-4
-random_speed = 0.2
-[trajectories]
-sources = [1]
-every = 3
-)";
+// Particles in a solved fluid, four-way (tests/support/restart_cases.hpp).
+const std::string coupled_case = sluice::testing::coupled_restart_case("restart_coupled");
 
 // Particles alone: a 2D bed settling onto enduring contacts (warm start carried between drifts).
 const char* particle_case = R"(format = 1
@@ -238,7 +191,7 @@ void check_stop_and_restart(const char* text, const std::string& tag) {
 }  // namespace
 
 TEST_CASE("restart: a coupled four-way run stopped and continued equals the uninterrupted run bitwise") {
-  check_stop_and_restart(coupled_case, "restart_coupled");
+  check_stop_and_restart(coupled_case.c_str(), "restart_coupled");
 }
 
 TEST_CASE("restart: with added mass and shear lift a coupled run stopped and continued equals the uninterrupted run") {

@@ -17,6 +17,7 @@
 #include "solver/io/checkpoint.hpp"
 #include "tests/support/hdf5_compare.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/restart_cases.hpp"
 #include "tests/trust/run_support.hpp"
 
 namespace fs = std::filesystem;
@@ -25,54 +26,7 @@ using namespace sluice::testing;
 namespace {
 
 // Four-way coupled, BDF2, TC clocks, trajectories and a time average whose end follows t_end.
-const char* coupled_case = R"(format = 1
-name = "later_end_coupled"
-[run]
-t_end = 0.012
-dt = 1.0e-3
-output_interval = 0.004
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.004, 0.008, 0.004]
-[domain.wall]
-e = 0.5
-mu = 0.4
-[gravity]
-acceleration = [0.0, -9.81, 0.0]
-[fluid]
-density = 1000.0
-viscosity = 1.0e-3
-[fluid.grid.x]
-n = 3
-[fluid.grid.y]
-n = 6
-[fluid.grid.z]
-n = 3
-[fluid.solver]
-max_outer = 40
-time_scheme = "bdf2"
-[fluid.average]
-start = 0.003
-[particles]
-density = 2650.0
-drag = "di_felice"
-buoyancy = true
-[particles.collisions]
-e = 0.5
-mu = 0.4
-tc = 2.0e-3
-[coupling]
-mode = "four_way"
-substeps = 2
-[[particles.init]]
-kind = "random"
-count = 60
-diameter = 8.0e-4
-random_speed = 0.2
-[trajectories]
-sources = [1]
-every = 3
-)";
+const std::string coupled_case = sluice::testing::coupled_restart_case("later_end_coupled");
 
 // A turbulent (k-epsilon) PISO fluid alone, BDF2, k and mu_t averaged too.
 const char* fluid_case = R"(format = 1
