@@ -244,18 +244,32 @@ void CollisionEngine::predict_walls(std::uint32_t p, Event& best, double t1) con
   }
 }
 
+void CollisionEngine::clear_best(Scratch& sc) {
+  const std::vector<std::uint32_t>& mem = sc.members;
+  sc.best.resize(mem.size());
+  for (std::size_t k = 0; k < mem.size(); ++k) {
+    const std::uint32_t p = mem[k];
+    slot_[p] = static_cast<std::uint32_t>(k);
+    sc.best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
+  }
+}
+
+void CollisionEngine::push_best(Scratch& sc) {
+  for (const Event& b : sc.best)
+    if (b.lo != kNone) {
+      prefetch_collision(b.owner);
+      sc.heap.push_back(b);
+      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
+    }
+}
+
 void CollisionEngine::predict_all(Scratch& sc, double t1) {
   // The first prediction of every member, as predict() would make it, but each edge's pair time
   // computed once (from its lower end) and offered to both members: pair_time(lo, hi) and the
   // exclusion rule are symmetric, and no count changes before the first event.
   const std::vector<std::uint32_t>& mem = sc.members;
   std::vector<Event>& best = sc.best;
-  best.resize(mem.size());
-  for (std::size_t k = 0; k < mem.size(); ++k) {
-    const std::uint32_t p = mem[k];
-    slot_[p] = static_cast<std::uint32_t>(k);
-    best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
-  }
+  clear_best(sc);
   const std::uint32_t* nb = adj_.data();
   for (std::size_t k = 0; k < mem.size(); ++k) {
     const std::uint32_t p = mem[k];
@@ -274,12 +288,7 @@ void CollisionEngine::predict_all(Scratch& sc, double t1) {
     }
     predict_walls(p, best[k], t1);
   }
-  for (const Event& b : best)
-    if (b.lo != kNone) {
-      prefetch_collision(b.owner);
-      sc.heap.push_back(b);
-      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
-    }
+  push_best(sc);
 }
 
 void CollisionEngine::predict_live(Scratch& sc, double t1) {
@@ -288,12 +297,7 @@ void CollisionEngine::predict_live(Scratch& sc, double t1) {
   // from the member's row and offered to the member only.
   const std::vector<std::uint32_t>& mem = sc.members;
   std::vector<Event>& best = sc.best;
-  best.resize(mem.size());
-  for (std::size_t k = 0; k < mem.size(); ++k) {
-    const std::uint32_t p = mem[k];
-    slot_[p] = static_cast<std::uint32_t>(k);
-    best[k] = Event{kInf, kNone, kNone, p, kNone, count_[p], 0u};
-  }
+  clear_best(sc);
   const std::uint32_t* nb = adj_.data();
   for (std::size_t k = 0; k < mem.size(); ++k) {
     const std::uint32_t p = mem[k];
@@ -314,12 +318,7 @@ void CollisionEngine::predict_live(Scratch& sc, double t1) {
     }
     predict_walls(p, best[k], t1);
   }
-  for (const Event& b : best)
-    if (b.lo != kNone) {
-      prefetch_collision(b.owner);
-      sc.heap.push_back(b);
-      std::push_heap(sc.heap.begin(), sc.heap.end(), Later{});
-    }
+  push_best(sc);
 }
 
 void CollisionEngine::restore(std::uint32_t p) {

@@ -471,6 +471,9 @@ class CollisionEngine {
   void process_cluster(std::uint32_t r, Scratch& sc, double t0, double t1);
   void predict(std::uint32_t p, std::uint32_t r, Scratch& sc, double t1);
   void predict_walls(std::uint32_t p, Event& best, double t1) const noexcept;
+  /// sc.best: no event yet for each member (slot_ set); push_best: its events onto sc.heap.
+  void clear_best(Scratch& sc);
+  void push_best(Scratch& sc);
   void predict_all(Scratch& sc, double t1);
   void predict_live(Scratch& sc, double t1);
   [[nodiscard]] double pair_time(std::uint32_t a, std::uint32_t b) const noexcept;
