@@ -6,7 +6,7 @@
 //               when collisions are on, free flight with exact wall bounces otherwise;
 //   kick(dt/2)  the second half of the forces, with the post-collision velocities.
 // Because the forces act only in the kicks, the flight between collisions is exactly straight,
-// which is what the hard-sphere contact times (PHYSICS.md eq. 7) assume. The splitting is second
+// which is what the hard-sphere contact times (Li, Wang & Kang 2008, eq. 7) assume. The splitting is second
 // order for forces that do not depend on the velocity; with drag frozen over each kick it is first
 // order (kernels/integrate/exponential.hpp states the error; exact for Stokes drag).
 // A scene with a solved fluid and no particles runs the fluid's loop instead: one SIMPLEC fluid

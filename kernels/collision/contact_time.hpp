@@ -1,4 +1,4 @@
-// Time to contact of two spheres in straight-line flight (PHYSICS.md eq. 7) and of a sphere and a
+// Time to contact of two spheres in straight-line flight (Li, Wang & Kang 2008, eq. 7) and of a sphere and a
 // plane wall.
 //
 // Pair: r = x_i - x_j, v = u_i - u_j, b = r.v, sigma = R_i + R_j, c = |r|^2 - sigma^2.

@@ -1,4 +1,4 @@
-// Hard-sphere collision operator with friction and rotation (PHYSICS.md section 3, eq. 6;
+// Hard-sphere collision operator with friction and rotation (Li, Wang & Kang 2008, eq. 6;
 // after Crowe, Sommerfeld & Tsuji, Multiphase Flows with Droplets and Particles, CRC 1998, ch. 5).
 //
 // Pre-collision state of two touching spheres 1 and 2; n is the unit vector from the centre of 1

@@ -1,4 +1,4 @@
-// Di Felice (1994) drag on a sphere in a suspension (PHYSICS.md eq. 5).
+// Di Felice (1994) drag on a sphere in a suspension (Li, Wang & Kang 2008, eq. 5).
 //
 //   F_drag = beta (u_f - u_p)
 //   beta   = (pi/8) C_d0 rho_f d^2 alpha_f^(2 - chi) |u_f - u_p|

@@ -8,7 +8,7 @@
 //     viscous sublayer:          tau_w = mu U_P / y
 //     eps_P = C_mu^(3/4) k^(3/2) / (kappa y),  P_k,P = tau_w u* / (kappa y)
 //   y*_lam = 11.53 is where the linear and the log profile meet (y* = ln(E y*) / kappa).
-// Constants (PHYSICS.md): C_mu = 0.09, C_1 = 1.44, C_2 = 1.92, sigma_k = 1.0, sigma_eps = 1.3,
+// Constants (Launder & Spalding 1974): C_mu = 0.09, C_1 = 1.44, C_2 = 1.92, sigma_k = 1.0, sigma_eps = 1.3,
 // kappa = 0.41, E = 9.8. k and eps are floored by `k_min`, `eps_min` before any square root or
 // division, so every law here is finite for any input.
 // References: B. E. Launder & D. B. Spalding, Comput. Methods Appl. Mech. Eng. 3 (1974) 269-289;

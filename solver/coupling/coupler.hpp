@@ -1,4 +1,4 @@
-// Coupler: the exchange between the particles and a solved fluid (PHYSICS.md eqs. 1-3, issue 4).
+// Coupler: the exchange between the particles and a solved fluid (Li, Wang & Kang 2008, eqs. 1-3).
 //
 // Per fluid step of length dt (the stepper runs `substeps` particle steps inside it):
 //   gather   u_f, alpha_f (and -grad p / rho_p when buoyancy is on, with the mean gradient

@@ -1,5 +1,5 @@
 // Standard k-epsilon turbulence model with standard wall functions, each equation weighted by
-// alpha_f like eq. (2) (PHYSICS.md section 1; laws in kernels/fluid/k_epsilon_model.hpp):
+// alpha_f like eq. (2) of Li, Wang & Kang 2008 (laws in kernels/fluid/k_epsilon_model.hpp):
 //
 //   d(alpha rho k)/dt + div(alpha rho u k) = div(alpha (mu + mu_t/sigma_k) grad k) + alpha (P_k - rho eps)
 //   d(alpha rho eps)/dt + div(alpha rho u eps) = div(alpha (mu + mu_t/sigma_eps) grad eps)

@@ -8,7 +8,8 @@
 //                   D_f = avg(alpha V / a_P),   F_f = rho alpha_f A U_f
 //   correction      F'_f = -rho alpha_f A dC_f (p'_N - p'_P)/d_PN,  dC = alpha V / (a_P - sum a_nb)
 //   continuity      sum_f (F*_f + F'_f) + rho V (c0 alpha + c1 alpha^n + c2 alpha^{n-1}) / dt = 0
-// The d(alpha_f)/dt term is what lets a moving particle cloud displace fluid (PHYSICS.md eq. 1).
+// The d(alpha_f)/dt term is what lets a moving particle cloud displace fluid (continuity: Li,
+// Wang & Kang 2008, eq. 1).
 // Boundary fluxes are fixed before the pressure solve (walls, inlets, symmetry; zero-gradient
 // outflow scaled so that the outflow balances the inflow and the storage), except at a pressure
 // outlet: there the face flux is Rhie-Chow's with the fixed face pressure p_b,

@@ -1,5 +1,5 @@
 // CollisionEngine: the drift of the kick-drift-kick particle step, an exact, parallel,
-// event-driven hard-sphere integrator (PHYSICS.md section 3, eqs. 6-7).
+// event-driven hard-sphere integrator (Li, Wang & Kang 2008, eqs. 6-7).
 //
 // Over [t, t + dt] every particle flies in a straight line; every particle-particle and
 // particle-wall collision is processed at its exact time, in time order, with the operator of
@@ -124,7 +124,7 @@
 //    exact straight-line position, and from the rounded event positions along the same flight, by
 //    far less than eps: the proofs above, written for exact x(t_k), hold with the 2 eps margins.
 //
-// Degenerate contacts (PHYSICS.md section 3):
+// Degenerate contacts:
 //  * A pair (i, j) whose two members' most recent events were each other's collision is never
 //    predicted, and a particle whose last event was wall w never predicts w: in exact arithmetic
 //    such a pair is receding (or, for e = 0, sliding apart tangentially with b = 0), so it cannot

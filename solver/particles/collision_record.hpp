@@ -12,7 +12,7 @@
 //    tangent plane: v_t = |g - v_n n|; angle = atan2(v_n, v_t) w.r.t. the tangent plane.
 //  Rotation is left out of both on purpose: the impact angle is the one of the translational
 //  motion (the erosion literature's impact angle); the surface slip that sets the sliding/sticking
-//  regime of PHYSICS.md section 3 also contains R omega x n.
+//  regime of the hard-sphere operator (kernels/collision/hard_sphere.hpp) also contains R omega x n.
 // Only applied impacts are recorded (the collision operator acted: regime sliding or sticking),
 // so the counts equal DriftStats::pp_collisions / wall_collisions. A drift that processes work
 // it later undoes (the engine's local and global restarts) stages records per cluster attempt and

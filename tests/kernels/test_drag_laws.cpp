@@ -40,7 +40,7 @@ namespace {
 constexpr ld pi_l = std::numbers::pi_v<long double>;
 
 // Independent reference formulas, evaluated in long double directly from the textbook expressions
-// (PHYSICS.md eq. 5 as printed: F = (C_d0/8) pi d^2 rho_f alpha^2 |du| du alpha^-chi, so
+// (Li, Wang & Kang 2008, eq. 5 as printed: F = (C_d0/8) pi d^2 rho_f alpha^2 |du| du alpha^-chi, so
 // beta = F/du), not from the kernel's regularised form. Only valid for slip > 0 (C_d0 is infinite
 // at Re_p = 0 in this form; the product C_d0 |du| is what stays finite).
 ld textbook_di_felice(ld slip, ld alpha, ld rho, ld mu, ld d) {
@@ -96,7 +96,7 @@ template <> struct Facts<drag::Stokes> {
   static constexpr bool has_switch = false;
 };
 
-// Water and the seed's 0.4 mm sand (PHYSICS.md).
+// Water and the seed's 0.4 mm sand (cases/sudden_expansion).
 constexpr double rho_w = 1000.0, mu_w = 1.005e-3, d_sand = 4e-4;
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
@@ -217,8 +217,8 @@ TEST_CASE_TEMPLATE("drag contract: agrees with the textbook formula at random po
 }
 
 TEST_CASE("drag literals: Di Felice, Schiller-Naumann and Stokes at tabulated points") {
-  // Values computed once with mpmath at 40 significant digits from the textbook formulas (PHYSICS.md
-  // eq. 5 as printed, Schiller-Naumann's C_d, Stokes' law), taking the inputs as the exact binary
+  // Values computed once with mpmath at 40 significant digits from the textbook formulas (Li, Wang
+  // & Kang 2008, eq. 5 as printed, Schiller-Naumann's C_d, Stokes' law), taking the inputs as the exact binary
   // doubles written here. rho_f = 1000 kg/m^3, mu_f = 1e-3 Pa s, d = 1e-3 m, so
   // Re_p = 1000 alpha_f slip (Di Felice) and 1000 slip (Schiller-Naumann). Tolerance 1e-13: the
   // round-off budget of the double kernel (see the alpha_f -> 1 test).

@@ -1,4 +1,4 @@
-// Hard-sphere collision operator (kernels/collision/hard_sphere.hpp, PHYSICS.md section 3):
+// Hard-sphere collision operator (kernels/collision/hard_sphere.hpp, Li, Wang & Kang 2008 eq. 6):
 // the invariants of eq. 6 over random collisions, the head-on restitution law, the stick/slide
 // switch, the wall as the infinite-mass limit of a pair, and receding pairs left alone.
 //

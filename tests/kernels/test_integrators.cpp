@@ -1,6 +1,6 @@
 // Velocity integrators for drag + body force (kernels/integrate/): the exponential update is exact
 // for constant beta, phi1 is accurate near 0, explicit Euler is unstable beyond dt = 2 tau while the
-// exponential update stays bounded for dt/tau up to 1e6 (PHYSICS.md section 2, "Stiffness").
+// exponential update stays bounded for dt/tau up to 1e6 (solver/particles/kick.hpp).
 //
 // Model problem (one component, constant beta): du/dt = a + (u_f - u)/tau, tau = m/beta, with
 //   u(t) = u_inf + (u0 - u_inf) exp(-t/tau),   u_inf = u_f + a tau.
@@ -86,7 +86,7 @@ TEST_CASE("phi1: accurate near 0 against its series, and its large-h form") {
 }
 
 TEST_CASE("stiffness: explicit Euler diverges for dt > 2 tau, the exponential update never does") {
-  const double tau = 1.5e-5;   // a 10 micrometre particle in water (PHYSICS.md)
+  const double tau = 1.5e-5;   // a 10 micrometre particle in water
   const double a = -9.81, uf = 0.0, u0 = 0.1;
   const double u_inf = uf + a * tau;
   // Explicit Euler multiplies the deviation from u_inf by (1 - h) each step.

@@ -6,7 +6,7 @@
 // Grain: d = 0.4 mm, rho_p = 2650 kg/m^3; water: rho_f = 1000 kg/m^3, mu_f = 1.005e-3 Pa s; alpha_f = 1.
 // tau_p = rho_p d^2/(18 mu_f) = 23.4 ms.
 // Reference terminal velocity: the force balance m g_eff = F_drag(v_t) solved by bisection in long
-// double on the textbook drag formula (PHYSICS.md eq. 5 at alpha_f = 1, the Dallavalle drag):
+// double on the textbook drag formula (Li, Wang & Kang 2008 eq. 5 at alpha_f = 1, the Dallavalle drag):
 //   F_drag(v) = (C_d0/8) pi d^2 rho_f v^2,   C_d0 = (0.63 + 4.8/sqrt(Re_p))^2,   Re_p = rho_f d v/mu_f,
 // with g_eff = g (gravity only, as the paper, which has no buoyancy) or g (1 - rho_f/rho_p) (the
 // buoyant variant: net force (rho_p - rho_f) V g). This does not use the kernel.

@@ -1,6 +1,7 @@
 // Friction extremes: mu = 0 (no tangential impulse: no spin, energy of an elastic gas conserved
 // exactly) and mu = 10 (every collision sticks: the criterion |Gct0| > (7/2) mu (1 + e) (n.G0) of
-// PHYSICS.md section 3 then needs a grazing angle below atan(1/52) = 1.1 degrees to slide).
+// the operator in kernels/collision/hard_sphere.hpp then needs a grazing angle below atan(1/52) =
+// 1.1 degrees to slide).
 // Checked on one oblique wall impact against the operator's closed form, on an elastic gas, and on
 // beds settling under gravity.
 #include <doctest/doctest.h>

@@ -1,5 +1,5 @@
 // Inelastic collapse: spheres settling under gravity into a bed that comes to rest, with e = 0 and
-// e = 0.5 (PHYSICS.md section 3: "a resting bed must not stall the run"), and e = 1, where the
+// e = 0.5 (a resting bed must not stall the run), and e = 1, where the
 // energy is conserved.
 //
 // Scene: 120 spheres (d = 1 mm, rho_p = 2650) placed at random (solid fraction 0.22) in a closed
