@@ -240,6 +240,7 @@ void FluidSolver::load_state(const StateArchive& a) {
   operator_setups_ =
       a.has("fluid/pressure_operator_setups") ? static_cast<long>(a.count("fluid/pressure_operator_setups")) : 0;
   pc_.set = a.has("fluid/pressure_operator/coef");
+  pc_.alpha_valid = false;   // alpha at the set-up is not in the checkpoint: the exact check decides
   if (pc_.set) {
     for (int d = 0; d < grid_.dim(); ++d) a.get("fluid/pressure_operator/d_c_" + std::to_string(d), pc_.d_c[d], n);
     a.get("fluid/pressure_operator/coef", pc_.coef, n * static_cast<std::size_t>(topo_.slots()));

@@ -175,6 +175,42 @@ bool assemble_pressure_correction(const FlowView& v, const MomentumSystem& sys, 
       pc.d_c_now[i][c] = t.solid(c) ? 0.0 : f.alpha[c] * g.volume(c) / denom;
     }
   }
+  const bool keep = pc.set && tolerance > 0.0;
+  // Whether a coefficient moved by more than the tolerance (NaN counts as moved), or one that was
+  // zero changed: an or over cells, the same on any thread count.
+  const auto moved = [tolerance](double old, double now) {
+    return old != now && !(std::abs(now - old) <= tolerance * std::abs(old));
+  };
+  bool stale = !keep;
+  if (keep) {
+    for (int i = 0; i < dim; ++i) {
+      const CellArray& a = pc.d_c[i];
+      const CellArray& b = pc.d_c_now[i];
+#pragma omp parallel for schedule(static) reduction(|| : stale)
+      for (int c = 0; c < n; ++c) stale = stale || moved(a[c], b[c]);
+    }
+    if (!stale && pc.alpha_valid) {
+      // k_f = rho alpha_f A dC_f / d with alpha_f and dC_f convex combinations of positive cell
+      // values: if every cell's alpha and dC moved by at most ra and rd relative, k_f moved by at
+      // most (1 + ra)(1 + rd) - 1. Within the tolerance (less a margin for rounding), no face
+      // coefficient can have moved by more, and none need be computed. Maxima: exact on any
+      // thread count.
+      const auto bounded = [](double r) { return r < 1e300 ? r : 1e300; };   // NaN: too far
+      double rd = 0.0, ra = 0.0;
+      for (int i = 0; i < dim; ++i) {
+        const CellArray& a = pc.d_c[i];
+        const CellArray& b = pc.d_c_now[i];
+#pragma omp parallel for schedule(static) reduction(max : rd)
+        for (int c = 0; c < n; ++c)
+          if (a[c] != b[c]) rd = std::max(rd, bounded(a[c] != 0.0 ? std::abs(b[c] - a[c]) / std::abs(a[c]) : 1e300));
+      }
+#pragma omp parallel for schedule(static) reduction(max : ra)
+      for (int c = 0; c < n; ++c)
+        if (pc.alpha_set[c] != f.alpha[c])
+          ra = std::max(ra, bounded(pc.alpha_set[c] > 0.0 ? std::abs(f.alpha[c] - pc.alpha_set[c]) / pc.alpha_set[c] : 1e300));
+      if ((1.0 + ra) * (1.0 + rd) - 1.0 <= tolerance * (1.0 - 1e-9)) return false;
+    }
+  }
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < n; ++c) {
     for (int s = 0; s < ns; ++s) {
@@ -197,25 +233,14 @@ bool assemble_pressure_correction(const FlowView& v, const MomentumSystem& sys, 
     }
   }
 
-  if (pc.set && tolerance > 0.0) {
-    // Whether any coefficient moved by more than the tolerance (NaN counts as moved), or one that
-    // was zero changed: an or over cells, the same on any thread count.
-    const auto moved = [tolerance](double old, double now) {
-      return old != now && !(std::abs(now - old) <= tolerance * std::abs(old));
-    };
+  if (!stale) {
     const int nk = n * ns;
-    bool stale = false;
 #pragma omp parallel for schedule(static) reduction(|| : stale)
     for (int q = 0; q < nk; ++q) stale = stale || moved(pc.coef[q], pc.coef_now[q]);
-    for (int i = 0; i < dim; ++i) {
-      const CellArray& a = pc.d_c[i];
-      const CellArray& b = pc.d_c_now[i];
-#pragma omp parallel for schedule(static) reduction(|| : stale)
-      for (int c = 0; c < n; ++c) stale = stale || moved(a[c], b[c]);
-    }
     if (!stale) return false;
   }
-
+  pc.alpha_set = f.alpha;
+  pc.alpha_valid = true;
   for (int i = 0; i < dim; ++i) pc.d_c[i].swap(pc.d_c_now[i]);
   pc.coef.swap(pc.coef_now);
   pc.set = true;

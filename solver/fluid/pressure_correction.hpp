@@ -43,6 +43,10 @@ struct PressureCorrectionSystem {
   std::array<CellArray, 3> d_c;
   std::vector<double> coef;
   bool set = false;   ///< whether d_c, coef and the matrix hold an operator
+  /// alpha_f when the operator in use was set up (alpha_valid: known; not after a restart), for
+  /// a bound on how far the face coefficients can have moved without computing them.
+  CellArray alpha_set;
+  bool alpha_valid = false;
   /// The current iteration's coefficients, compared with the ones in use.
   std::array<CellArray, 3> d_c_now;
   std::vector<double> coef_now;
