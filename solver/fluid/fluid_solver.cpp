@@ -12,7 +12,6 @@
 
 #include "solver/fluid/gradient.hpp"
 #include "solver/fluid/ordered_sum.hpp"
-#include "solver/fluid/residual.hpp"
 
 namespace sluice::fluid {
 

@@ -1,7 +1,6 @@
 // Standard k-epsilon with wall functions (see k_epsilon.hpp).
 #include "solver/fluid/k_epsilon.hpp"
 
-#include "solver/fluid/residual.hpp"
 
 #include <algorithm>
 #include <cmath>
